@@ -1,0 +1,272 @@
+"""The pipeline: run the registered stages in order, cache and time each, fill the run folder.
+
+Run folder (DESIGN.md s9)::
+
+    RUN/config.toml         resolved config (re-runnable: ``rpud run RUN/config.toml``)
+    RUN/run.log             what happened, with timings and warnings
+    RUN/<stage>/result.npz  each stage's result (``<Stage>.Result.from_npz``), plus its
+                            exported CSV/PNG/VTU files
+    RUN/summary.json        key figures with units in the key names - written LAST and
+                            atomically: a folder without it is not a finished run
+    RUN/FAILED.txt          only when the run stopped on an error (with the traceback)
+
+Stage cache: each result is stored under ``$RPUD_CACHE`` (default ``~/.cache/rpud``) by the
+SHA-256 of (stage name, its resolved config section, the cache keys of the upstream results it
+is coupled to, and a digest of the stage's source code). A rerun with the same config reuses
+it; a changed key reruns that stage and the stages downstream of it.
+"""
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import logging
+import os
+import platform
+import shutil
+import time
+import traceback
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from . import __version__
+from .config import Config, digest, to_dict
+from .io import atomic_write_json, atomic_write_text
+from .progress import Progress
+from .stages import ORDER, Stage, in_default_run
+
+log = logging.getLogger("rpud")
+
+
+class RunError(RuntimeError):
+    """The run cannot start or was stopped (message says why and what to do)."""
+
+
+# --------------------------------------------------------------------------- cache
+def cache_dir() -> Path:
+    return Path(os.environ.get("RPUD_CACHE", Path.home() / ".cache" / "rpud"))
+
+
+_CODE_DIGESTS: dict[str, str] = {}
+
+
+def code_digest(stage: Stage) -> str:
+    """Digest of the stage package's .py files: a code change invalidates its cache."""
+    if stage.name not in _CODE_DIGESTS:
+        h = hashlib.sha256()
+        root = Path(stage.module.__file__).parent
+        for p in sorted(root.rglob("*.py")):
+            h.update(str(p.relative_to(root)).encode())
+            h.update(p.read_bytes())
+        _CODE_DIGESTS[stage.name] = h.hexdigest()
+    return _CODE_DIGESTS[stage.name]
+
+
+def stage_key(stage: Stage, params: Any, upstream_keys: dict[str, str]) -> str:
+    return digest({"stage": stage.name, "params": to_dict(params), "upstream": upstream_keys,
+                   "code": code_digest(stage), "rpud": __version__})
+
+
+# --------------------------------------------------------------------------- provenance
+def versions() -> dict[str, str]:
+    out = {"rpud": __version__, "python": platform.python_version(), "platform": platform.platform()}
+    for mod in ("numpy", "scipy", "numba", "skfem", "meshio", "PySpice", "matplotlib"):
+        try:
+            out[mod] = getattr(__import__(mod), "__version__", "?")
+        except Exception:  # noqa: BLE001 - provenance must never stop a run
+            out[mod] = "not installed"
+    out["cpu"] = _cpu_model()
+    out["nproc"] = str(os.cpu_count())
+    out["numba_threading_layer_requested"] = os.environ.get("NUMBA_THREADING_LAYER", "default")
+    return out
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
+
+
+# --------------------------------------------------------------------------- the run
+@dataclass
+class StageRun:
+    name: str
+    result: Any
+    key: str
+    wall_s: float
+    cached: bool
+    files: list[Path] = field(default_factory=list)
+
+
+@dataclass
+class RunOutcome:
+    folder: Path
+    summary: dict
+    stages: dict[str, StageRun]
+
+
+def plan(stages: dict[str, Stage], config: Config, only: list[str] | None) -> list[str]:
+    """Which stages to run, in order: ``only`` plus every upstream they are coupled to."""
+    if only:
+        bad = [s for s in only if s not in stages]
+        if bad:
+            known = ", ".join(stages) or "none"
+            raise RunError(f"--only {bad[0]!r}: no such stage built; available stages: {known}")
+        wanted = set(only)
+    else:
+        wanted = {n for n, st in stages.items() if in_default_run(st, config.sections[n])}
+    changed = True
+    while changed:
+        changed = False
+        for name in list(wanted):
+            for up in stages[name].needs(config.sections[name]):
+                if up not in stages:
+                    raise RunError(f"{name} is coupled to {up}, which is not built yet; "
+                                   f"set its inputs to 'prescribed' in the {name} section")
+                if up not in wanted:
+                    wanted.add(up)
+                    changed = True
+    return [n for n in ORDER if n in wanted]
+
+
+def prepare_folder(folder: Path, force: bool) -> None:
+    summary = folder / "summary.json"
+    if summary.exists() and not force:
+        raise RunError(f"{folder} holds a finished run (summary.json exists); "
+                       "use --force to overwrite it or --out to pick another folder")
+    folder.mkdir(parents=True, exist_ok=True)
+    for stale in ("summary.json", "FAILED.txt"):
+        (folder / stale).unlink(missing_ok=True)
+
+
+def _setup_log(folder: Path) -> logging.Handler:
+    handler = logging.FileHandler(folder / "run.log", mode="w")
+    handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    return handler
+
+
+def run(config: Config, stages: dict[str, Stage], folder: Path, *, only: list[str] | None = None,
+        force: bool = False, quiet: bool = False, use_cache: bool = True,
+        command: list[str] | None = None, echo=print) -> RunOutcome:
+    """Run the pipeline into ``folder``; see the module docstring for what it writes."""
+    names = plan(stages, config, only)
+    if not names:
+        raise RunError("no stage to run; available stages: " + (", ".join(stages) or "none"))
+    folder = Path(folder)
+    prepare_folder(folder, force)
+    handler = _setup_log(folder)
+    t_start = time.perf_counter()
+    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    done: dict[str, StageRun] = {}
+    try:
+        atomic_write_text(folder / "config.toml", config.to_toml())
+        log.info("rpud %s; stages available: %s; running: %s", __version__, ", ".join(stages), ", ".join(names))
+        for name in names:
+            done[name] = _run_stage(stages[name], config, done, folder, quiet=quiet,
+                                    use_cache=use_cache, echo=echo)
+        summary = _summary(config, stages, done, command, started, time.perf_counter() - t_start)
+        atomic_write_json(folder / "summary.json", summary)
+        log.info("finished in %.2f s", time.perf_counter() - t_start)
+        return RunOutcome(folder, summary, done)
+    except BaseException as exc:
+        atomic_write_text(folder / "FAILED.txt", "".join(traceback.format_exception(exc)))
+        log.error("run failed: %s", exc)
+        raise
+    finally:
+        log.removeHandler(handler)
+        handler.close()
+
+
+def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: Path, *,
+               quiet: bool, use_cache: bool, echo) -> StageRun:
+    params = config.sections[stage.name]
+    coupled = stage.needs(params)
+    upstream = {u: done[u].result for u in coupled}
+    key = stage_key(stage, params, {u: done[u].key for u in coupled})
+    cache_file = cache_dir() / stage.name / f"{key}.npz"
+    meta_file = cache_file.with_suffix(".json")
+    out_dir = folder / stage.name
+    out_dir.mkdir(parents=True, exist_ok=True)
+    result, cached, wall = None, False, 0.0
+    if use_cache and cache_file.is_file() and meta_file.is_file():
+        try:
+            result = stage.result_cls.from_npz(cache_file)
+            import json
+            wall = float(json.loads(meta_file.read_text()).get("wall_s", 0.0))
+            cached = True
+        except Exception as exc:  # noqa: BLE001 - a corrupt cache entry is rerun, never trusted
+            log.warning("%s: cache entry %s unreadable (%s); recomputing", stage.name, cache_file, exc)
+            result = None
+    if result is None:
+        if not quiet:
+            echo(f"[{stage.name}] running ...")
+        kwargs = stage.adapter(params, upstream) if coupled else {}
+        t0 = time.perf_counter()
+        with Progress(stage.name, enabled=None if not quiet else False) as progress:
+            result = stage.module.solve(params, progress=progress, **kwargs)
+        wall = time.perf_counter() - t0
+        if use_cache:
+            try:
+                cache_file.parent.mkdir(parents=True, exist_ok=True)
+                result.to_npz(cache_file)
+                atomic_write_json(meta_file, {"wall_s": wall, "stage": stage.name})
+            except OSError as exc:
+                log.warning("%s: could not write the cache (%s)", stage.name, exc)
+    result.to_npz(out_dir / "result.npz")
+    files = list(result.export(out_dir) or [])
+    log.info("%s: %s in %.3f s%s", stage.name, "reused from cache" if cached else "solved", wall,
+             f" (coupled to {', '.join(coupled)})" if coupled else "")
+    for w in result.summary().get("warnings", []) or []:
+        log.warning("%s: %s", stage.name, w)
+    return StageRun(stage.name, result, key, wall, cached, files)
+
+
+def _summary(config: Config, stages: dict[str, Stage], done: dict[str, StageRun],
+             command: list[str] | None, started: str, total_s: float) -> dict:
+    out: dict[str, Any] = {
+        "design": config.sections["design"].name,
+        "config_hash": config.hash(),
+        "seed": config.sections["design"].seed,
+        "started_utc": started,
+        "command": command or [],
+        "stages_available": list(stages),
+        "stages_run": list(done),
+        "timings_s": {n: r.wall_s for n, r in done.items()},
+        "total_wall_s": total_s,
+        "versions": versions(),
+        "warnings": [],
+    }
+    for name, r in done.items():
+        s = dict(r.result.summary())
+        s["wall_s"] = r.wall_s
+        s["cached"] = r.cached
+        s["coupled_to"] = list(stages[name].needs(config.sections[name]))
+        out[name] = s
+        out["warnings"].extend(f"{name}: {w}" for w in s.get("warnings", []) or [])
+    return out
+
+
+def default_folder(base: Path | None = None) -> Path:
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    root = Path(base) if base else Path.cwd() / "runs"
+    folder = root / stamp
+    n = 1
+    while folder.exists():
+        n += 1
+        folder = root / f"{stamp}-{n}"
+    return folder
+
+
+def clear_cache(stage: str | None = None) -> None:
+    target = cache_dir() / stage if stage else cache_dir()
+    shutil.rmtree(target, ignore_errors=True)
+
+
+__all__ = ["run", "plan", "RunError", "RunOutcome", "default_folder", "cache_dir", "versions",
+           "clear_cache", "ORDER"]
