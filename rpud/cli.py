@@ -79,7 +79,29 @@ def build_parser() -> argparse.ArgumentParser:
     csub.add_parser("reference", help="print the table of every key (Markdown)")
 
     sub.add_parser("stages", help="list the stages that are built")
+    for ext in _extensions():
+        ext.add_parsers(sub)
     return parser
+
+
+EXTENSION_MODULES = ("rpud.studies.cli", "rpud.report.cli")
+
+
+def _extensions() -> list:
+    """Command groups that live in their own modules (studies, calibrate, report, tradeoff).
+
+    Each module provides ``add_parsers(subparsers)`` and ``dispatch(args) -> int | None``
+    (None: not mine). A module that is not built yet is simply absent.
+    """
+    import importlib
+    mods = []
+    for name in EXTENSION_MODULES:
+        try:
+            mods.append(importlib.import_module(name))
+        except ModuleNotFoundError as exc:
+            if exc.name is None or not name.startswith(exc.name):
+                raise
+    return mods
 
 
 def _resolve(args: argparse.Namespace, stages: dict) -> Config:
@@ -184,6 +206,10 @@ def main(argv: list[str] | None = None) -> int:
             return 0
         if args.command == "config":
             return _cmd_config(args, stages)
+        for ext in _extensions():
+            code = ext.dispatch(args)
+            if code is not None:
+                return code
         if args.command == "run":
             only = [s.strip() for s in args.only.split(",")] if args.only else None
             return _cmd_run(args, stages, only)
