@@ -38,6 +38,8 @@ def _common(p: argparse.ArgumentParser, *, stage_flags: bool = True) -> None:
         p.add_argument("--quiet", action="store_true", help="print only the run folder and errors")
         p.add_argument("--no-cache", dest="cache", action="store_false",
                        help="recompute every stage instead of reusing cached results")
+        p.add_argument("--no-report", dest="report", action="store_false",
+                       help="skip report.html/report.pdf at the end of the run")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -154,6 +156,11 @@ def _cmd_run(args, stages, only=None) -> int:
                   use_cache=args.cache, command=sys.argv)
     if not args.quiet:
         _print_summary(outcome)
+    if args.report:
+        from .report import build_report
+        rep = build_report(outcome.folder)
+        if not args.quiet:
+            print(f"report: {rep['html'].resolve()}")
     print(f"run folder: {outcome.folder.resolve()}")
     return 0
 

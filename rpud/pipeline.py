@@ -170,7 +170,8 @@ def run(config: Config, stages: dict[str, Stage], folder: Path, *, only: list[st
         for name in names:
             done[name] = _run_stage(stages[name], config, done, folder, quiet=quiet,
                                     use_cache=use_cache, echo=echo)
-        summary = _summary(config, stages, done, command, started, time.perf_counter() - t_start)
+        summary = _summary(config, stages, done, command, started, time.perf_counter() - t_start,
+                           folder)
         atomic_write_json(folder / "summary.json", summary)
         log.info("finished in %.2f s", time.perf_counter() - t_start)
         return RunOutcome(folder, summary, done)
@@ -228,7 +229,7 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
 
 
 def _summary(config: Config, stages: dict[str, Stage], done: dict[str, StageRun],
-             command: list[str] | None, started: str, total_s: float) -> dict:
+             command: list[str] | None, started: str, total_s: float, folder: Path) -> dict:
     out: dict[str, Any] = {
         "design": config.sections["design"].name,
         "config_hash": config.hash(),
@@ -247,9 +248,17 @@ def _summary(config: Config, stages: dict[str, Stage], done: dict[str, StageRun]
         s["wall_s"] = r.wall_s
         s["cached"] = r.cached
         s["coupled_to"] = list(stages[name].needs(config.sections[name]))
+        s["files"] = [_relative(f, folder) for f in r.files]
         out[name] = s
         out["warnings"].extend(f"{name}: {w}" for w in s.get("warnings", []) or [])
     return out
+
+
+def _relative(path: Path | str, folder: Path) -> str:
+    try:
+        return str(Path(path).resolve().relative_to(Path(folder).resolve()))
+    except ValueError:
+        return str(path)
 
 
 def default_folder(base: Path | None = None) -> Path:

@@ -1,0 +1,97 @@
+"""The design-review report, from a small hand-made run folder (no physics needed)."""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+
+import matplotlib
+import pytest
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from rpud.report import CHROMIUM_FLAGS, build_report, chromium, requirements  # noqa: E402
+
+
+def _run_folder(tmp_path, f_r=20800.0):
+    run = tmp_path / "run"
+    (run / "transducer").mkdir(parents=True)
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot([1, 2, 3], [1, 4, 9])
+    fig.savefig(run / "transducer" / "admittance.png", dpi=80)
+    plt.close(fig)
+    summary = {"design": "test drill", "config_hash": "abc123", "command": ["rpud", "run"],
+               "stages_run": ["transducer"], "stages_available": ["transducer"], "seed": 1,
+               "started_utc": "2026-12-13T00:00:00+00:00", "total_wall_s": 0.5,
+               "versions": {"rpud": "0.1.0", "cpu": "test cpu", "nproc": "2"},
+               "warnings": ["transducer: analytic BVD used because ngspice was missing"],
+               "transducer": {"f_r_hz": f_r, "fidelity": "tm1d", "wall_s": 0.1, "warnings": [],
+                              "files": ["transducer/admittance.png"], "coupled_to": []}}
+    (run / "summary.json").write_text(json.dumps(summary))
+    return run
+
+
+def test_requirements_fail_and_pass():
+    t = {"f_r_hz": 20000.0, "f_r_tolerance_hz": 500.0, "speed_min_rpm": 100.0}
+    rows = requirements({"transducer": {"f_r_hz": 20800.0}}, t)
+    assert [r.status for r in rows] == ["FAIL", "n/a"]        # off target; rotary not run
+    rows = requirements({"transducer": {"f_r_hz": 20100.0}, "rotary": {"speed_rpm": 120.0}}, t)
+    assert [r.status for r in rows] == ["PASS", "PASS"]
+
+
+def test_report_has_every_section_and_figure(tmp_path):
+    run = _run_folder(tmp_path)
+    out = build_report(run)
+    text = out["html"].read_text()
+    for sec in ("requirements", "transducer", "tradeoff", "stability", "assumptions", "warnings"):
+        assert f"id='{sec}'" in text, sec
+    assert '<span class="FAIL">FAIL</span>' in text         # 20.8 kHz is outside 20 kHz +- 0.5 kHz
+    assert text.count("data:image/png;base64,") >= 1 and "analytic BVD" in text
+    assert all(p.is_file() for p in out["figures"])
+    pdf = out["pdf"].read_bytes()
+    assert pdf.startswith(b"%PDF") and len(re.findall(rb"/Type\s*/Page[^s]", pdf)) >= 1
+    assert re.search(rb"/Subtype\s*/Image", pdf)             # the figure is embedded
+
+
+def test_passing_target_reads_pass(tmp_path):
+    text = build_report(_run_folder(tmp_path, f_r=20100.0), pdf=False)["html"].read_text()
+    assert '<span class="PASS">PASS</span>' in text and '<span class="FAIL">' not in text
+
+
+def test_unfinished_run_is_refused(tmp_path):
+    (tmp_path / "half").mkdir()
+    with pytest.raises(ValueError, match="summary.json"):
+        build_report(tmp_path / "half")
+
+
+CHECK = """<script>window.addEventListener('load', () => {
+ const imgs = [...document.images];
+ const ok = imgs.every(i => i.complete && i.naturalWidth > 0);
+ const over = document.documentElement.scrollWidth > window.innerWidth + 1;
+ document.body.setAttribute('data-check', `imgs=${imgs.length} loaded=${ok} overflow=${over}`);
+});</script></body>"""
+
+
+@pytest.mark.skipif(chromium() is None and not os.environ.get("CI"), reason="chromium not installed")
+def test_report_renders_in_a_real_browser(tmp_path):
+    exe = chromium()
+    assert exe, "CI must install chromium (see README)"
+    run = _run_folder(tmp_path)
+    html_file = build_report(run, pdf=False)["html"]
+    probe = tmp_path / "probe.html"
+    probe.write_text(html_file.read_text().replace("</body>", CHECK))
+    prof = tmp_path / "profile"
+    dom = subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={prof}", "--window-size=1280,900",
+                          "--virtual-time-budget=5000", "--dump-dom", probe.as_uri()],
+                         capture_output=True, text=True, timeout=120).stdout
+    m = re.search(r'data-check="imgs=(\d+) loaded=(\w+) overflow=(\w+)"', dom)
+    assert m, dom[-2000:]
+    assert int(m.group(1)) >= 1 and m.group(2) == "true" and m.group(3) == "false"
+    shot = tmp_path / "shot.png"
+    subprocess.run([exe, *CHROMIUM_FLAGS, f"--user-data-dir={prof}", "--window-size=1280,900",
+                    f"--screenshot={shot}", html_file.as_uri()], capture_output=True, timeout=120)
+    assert shot.is_file() and shot.stat().st_size > 5000
+    shutil.copy(shot, tmp_path / "kept.png")
