@@ -12,8 +12,19 @@ def add_parsers(sub) -> None:
     p.add_argument("run_dir", type=Path, help="a run folder (holds summary.json)")
     p.add_argument("--no-pdf", dest="pdf", action="store_false", help="write only report.html")
 
+    t = sub.add_parser("tradeoff", help="chart speed against accuracy for each stage",
+                       description="Run each stage's fidelity sweep (real timed runs), draw error "
+                       "against wall time on log axes with the Pareto front and the default marked.")
+    t.add_argument("stages", nargs="*", help="stages to sweep (default: all that have a sweep)")
+    t.add_argument("--out", type=Path, default=None,
+                   help="run folder to write into (charts go to OUT/tradeoff; default: ./runs/tradeoff)")
+    t.add_argument("--docs", action="store_true", help="also copy the charts to docs/img")
+    t.add_argument("--quick", action="store_true", help="fewer, cheaper points (for a first look)")
+
 
 def dispatch(args: argparse.Namespace) -> int | None:
+    if args.command == "tradeoff":
+        return _tradeoff(args)
     if args.command != "report":
         return None
     from . import build_report
@@ -21,4 +32,21 @@ def dispatch(args: argparse.Namespace) -> int | None:
     print(f"report: {out['html'].resolve()}")
     if out["pdf"]:
         print(f"report: {out['pdf'].resolve()} (printed by {out['pdf_backend']})")
+    return 0
+
+
+def _tradeoff(args: argparse.Namespace) -> int:
+    import shutil
+
+    from .. import tradeoff
+    from . import sweeps  # noqa: F401  (registers the stages' sweeps)
+    folder = (args.out or Path("runs") / "tradeoff") / "tradeoff" if args.out else Path("runs") / "tradeoff"
+    summary = tradeoff.run(args.stages or None, folder, quick=args.quick)
+    if args.docs:
+        docs = Path(__file__).resolve().parents[2] / "docs" / "img"
+        docs.mkdir(parents=True, exist_ok=True)
+        for stage, info in summary.items():
+            for f in info["files"]:
+                shutil.copy(f, docs / Path(f).name)
+    print(f"tradeoff charts: {folder.resolve()}")
     return 0

@@ -1,0 +1,7 @@
+"""Which function of each stage produces its speed-vs-accuracy rows (see rpud/tradeoff.py)."""
+from __future__ import annotations
+
+from ..tradeoff import register
+
+# Filled in as the stages land; each function takes quick: bool and returns rows
+# {"label", "wall_s", "error", "metric", "default"} from real timed runs.
