@@ -25,7 +25,7 @@ Design", eq. 5.4)::
     S/N = -10 log10( (1/r) sum_s 1 / y_s^2 )    dB
 
 K_re can be exactly 0 (nothing transported), where the formula is -inf. Guard: values below
-``sn_floor`` (default 1e-3, i.e. 0.1 % of the charge - finer than one chip in the fast preset)
+``sn_floor`` (default 1e-3, i.e. 0.1 % of the initial chip charge; S/N = -60 dB)
 are raised to the floor *for the S/N only*, and the floored runs are listed in the returned
 warnings; the means and the ANOVA always use the raw values.
 
@@ -140,7 +140,7 @@ def anova(array: np.ndarray, columns: dict[str, int], y_runs: list[np.ndarray],
     for f, col in columns.items():
         terms.append((f, _ss_column(array, col, run_means, r), 2, False))
     for (p, q), cols in (interactions or {}).items():
-        terms.append((f"{p}x{q}", sum(_ss_column(array, c, run_means, r) for c in cols), 4, True))
+        terms.append((f"{p} x {q}", sum(_ss_column(array, c, run_means, r) for c in cols), 4, True))
     ss_e = ss_t - sum(t[1] for t in terms)
     dof_e = dof_t - sum(t[2] for t in terms)
     if dof_e < 0:
@@ -162,14 +162,22 @@ def anova(array: np.ndarray, columns: dict[str, int], y_runs: list[np.ndarray],
                 dof_pool += dof
     if pooled:
         notes.append(f"pooled into the error (F < {pool_f:g} or SS ~ 0): {', '.join(sorted(pooled))}")
+    if ss_pool <= tiny:
+        # exact (noise-free) data: what is left is rounding, the error is zero and F is infinite
+        ss_pool = 0.0
     ms_e = ss_pool / dof_pool if dof_pool > 0 else math.nan
     if dof_pool == 0:
         notes.append("no error degrees of freedom: F not available")
+    elif ms_e == 0.0:
+        notes.append("the error sum of squares is zero (noise-free response): F is infinite")
     rows = []
     for name, ss, dof, _ in terms:
         ms = ss / dof
         is_pooled = name in pooled
-        F = ms / ms_e if (not is_pooled and ms_e and ms_e > 0 and math.isfinite(ms_e)) else math.nan
+        if is_pooled or not math.isfinite(ms_e):
+            F = math.nan
+        else:
+            F = ms / ms_e if ms_e > 0 else math.inf
         pct = 100.0 * ss / ss_t if ss_t > 0 else 0.0
         pure = (100.0 * (ss - dof * (ms_e if math.isfinite(ms_e) else 0.0)) / ss_t
                 if (ss_t > 0 and not is_pooled) else 0.0)

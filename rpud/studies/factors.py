@@ -15,17 +15,22 @@ gravity     chips.gravity                0, 1.63, 3.26 m/s^2    0, 1.63, 3.26   
 lift_angle  chips.auger.lift_angle_deg   15, 20, 25 deg         15, 20, 25          20 deg
 ==========  ===========================  =====================  ==================  =========
 
-Studies prescribe the tool motion (``chips.tool.source = "prescribed"``): the factor values
-are the tool's motion, not whatever the upstream stages would deliver. The reference point
-(DESIGN.md s6 "Reference auger") is applied explicitly to every case, so a study does not
-depend on the chips defaults.
+Studies run ``chips.scene = "transport"`` with one numba thread per case
+(``chips.threads = 1``) and prescribe the tool motion (``chips.tool.source = "prescribed"``):
+the factor values are the tool's motion, not whatever the upstream stages would deliver. The reference point
+(DESIGN.md s6 "Reference auger") is applied explicitly under every case (above the chips
+defaults and the preset, below the config file and ``--set``), so a study does not depend on
+the chips defaults, and ``--set chips.gravity=3.26`` moves the reference of a sweep.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-#: overrides every study case carries (the motion is prescribed, not coupled)
-PRESCRIBED: dict[str, object] = {"chips.tool.source": "prescribed"}
+#: overrides every study case carries: the transport scene, the motion prescribed (not
+#: coupled), one numba thread per case (parallelism is over cases; the executors also cap
+#: NUMBA_NUM_THREADS=1 per worker, so a case asking for more threads would fail there)
+PRESCRIBED: dict[str, object] = {"chips.scene": "transport", "chips.tool.source": "prescribed",
+                                 "chips.threads": 1}
 
 #: config key of the packing seed (provisional, like the factor keys)
 SEED_KEY = "chips.seed"
@@ -77,15 +82,18 @@ MOTIONS: dict[str, dict[str, float]] = {
 
 
 def reference_overrides() -> dict[str, object]:
-    """Dotted overrides of the study reference point (DESIGN.md s6) plus the prescribed motion."""
-    out: dict[str, object] = dict(PRESCRIBED)
-    out.update({f.key: f.reference for f in FACTORS.values()})
-    return out
+    """Dotted keys of the study reference point (DESIGN.md s6), one per factor.
+
+    The runner applies these *below* the user's config file and ``--set`` (so ``--set`` moves
+    the reference point of a sweep or of the motions study) and below each case's own factor
+    values.
+    """
+    return {f.key: f.reference for f in FACTORS.values()}
 
 
 def factor_overrides(values: dict[str, float]) -> dict[str, object]:
-    """{factor name or dotted key: value} -> dotted overrides on top of the reference."""
-    out = reference_overrides()
+    """A case's own overrides: :data:`PRESCRIBED` plus {factor name or dotted key: value}."""
+    out: dict[str, object] = dict(PRESCRIBED)
     for name, v in values.items():
         out[key_of(name)] = v
     return out
