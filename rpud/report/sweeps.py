@@ -5,3 +5,5 @@ from ..tradeoff import register
 
 # Filled in as the stages land; each function takes quick: bool and returns rows
 # {"label", "wall_s", "error", "metric", "default"} from real timed runs.
+
+register("rotary", "rotary.tradeoff", "sweep", "stability")
