@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from transducer.fe_params import FEOptions
 from transducer.fem import (build_model, harmonic_direct, harmonic_modal, materials_of,
                             richardson, solve_fe2d, tradeoff, working_mode, plot_tradeoff)
 from transducer.geometry import expand_layers

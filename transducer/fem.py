@@ -42,6 +42,7 @@ cross-section mean of u_z, level by level) separates "longitudinal" (P >= 0.6) f
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -54,6 +55,72 @@ from .fe_params import FE2DOutput, FEOptions
 from .mesh import StackMesh, build_mesh
 
 TWO_PI = 2.0 * math.pi
+
+
+# --------------------------------------------------------------------------- BLAS threads
+@contextlib.contextmanager
+def single_thread_blas():
+    """Run the enclosed code with OpenBLAS on one thread, then restore.
+
+    ARPACK's Lanczos steps are BLAS-1/2 operations on vectors of 1e4-1e5 entries: threading
+    them buys nothing and, on a shared 2-core machine, OpenBLAS's spinning threads made one
+    eigensolve 10x slower (5.5 s -> 0.58 s for 20k DOFs, measured). Uses threadpoolctl when it
+    is installed, otherwise the ``*_set_num_threads`` entry points of the OpenBLAS libraries
+    already loaded by numpy/scipy (found in /proc/self/maps); does nothing elsewhere.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        threadpool_limits = None
+    if threadpool_limits is not None:
+        with threadpool_limits(limits=1, user_api="blas"):
+            yield
+        return
+    saved = []
+    for lib, get, put in _openblas_handles():
+        try:
+            saved.append((put, int(get())))
+            put(1)
+        except Exception:       # noqa: BLE001 - best effort, never fatal
+            pass
+    try:
+        yield
+    finally:
+        for put, n in saved:
+            put(n)
+
+
+_OPENBLAS = None
+
+
+def _openblas_handles():
+    global _OPENBLAS
+    if _OPENBLAS is None:
+        import ctypes
+        out = []
+        try:
+            with open("/proc/self/maps") as fh:
+                paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower()
+                                and ln.split()[-1].startswith("/")})
+        except OSError:
+            paths = []
+        for path in paths:
+            try:
+                lib = ctypes.CDLL(path)
+            except OSError:
+                continue
+            for suffix in ("", "64_", "_64_", "_"):
+                get = getattr(lib, "scipy_openblas_get_num_threads" + suffix, None) or \
+                    getattr(lib, "openblas_get_num_threads" + suffix, None)
+                put = getattr(lib, "scipy_openblas_set_num_threads" + suffix, None) or \
+                    getattr(lib, "openblas_set_num_threads" + suffix, None)
+                if get is not None and put is not None:
+                    get.restype = ctypes.c_int
+                    put.argtypes = [ctypes.c_int]
+                    out.append((lib, get, put))
+                    break
+        _OPENBLAS = out
+    return _OPENBLAS
 
 
 # --------------------------------------------------------------------------- weak forms
@@ -142,7 +209,6 @@ class FEModel:
     mass_diag: np.ndarray      # (n_u,) diagonal of M (weights)
     materials: dict
     coef: dict = field(default_factory=dict)   # per-element coefficient arrays (stress)
-    piezo_area: float = 0.0
 
     @property
     def N(self) -> int:
@@ -348,7 +414,11 @@ def eigenmodes(model: FEModel, f_center: float, n_modes: int, *,
     A = (S @ model.A0[:n, :n] @ S).tocsr()      # balanced (FEModel.scale); x = S y
     B = (S @ model.B[:n, :n] @ S).tocsr()
     sigma = (TWO_PI * f_center) ** 2
-    lu = _factor(A - sigma * B)
+    try:
+        lu = _factor(A - sigma * B)
+    except RuntimeError:        # shift exactly on an eigenvalue: move it off slightly
+        sigma *= 1.0 + 1e-6
+        lu = _factor(A - sigma * B)
     k = int(min(n_modes, model.n_u - 2))
     if n <= 120:
         # small problem: dense shift-invert, theta = 1 / (lambda - sigma) of (A - sigma B)^-1 B
@@ -360,8 +430,9 @@ def eigenmodes(model: FEModel, f_center: float, n_modes: int, *,
     else:
         op = spla.LinearOperator((n, n), matvec=lu.solve, dtype=float)
         v0 = lu.solve(B @ np.ones(n))
-        vals, vecs = spla.eigsh(A, k=k, M=B, sigma=sigma, which="LM", OPinv=op, v0=v0,
-                                ncv=min(n, max(2 * k + 1, 24)), tol=1e-12)
+        with single_thread_blas():
+            vals, vecs = spla.eigsh(A, k=k, M=B, sigma=sigma, which="LM", OPinv=op, v0=v0,
+                                    ncv=min(n, max(2 * k + 1, 24)), tol=1e-12)
     vals = np.maximum(vals, 0.0)
     order = np.argsort(vals)
     vals, vecs = vals[order], sc[:, None] * vecs[:, order]
@@ -459,7 +530,8 @@ def working_mode(model: FEModel, target_hz: float, n_modes: int, *,
         raise ValueError(
             f"target_frequency = {target_hz:g} Hz: no {kind} mode in the search band "
             f"[{band[0] * target_hz:.0f}, {band[1] * target_hz:.0f}] Hz (modes found near it: "
-            f"{listing}); allowed: a target within the band of a {kind} mode")
+            f"{listing}); allowed: a target within the band of a {kind} mode (or raise "
+            f"fe.n_modes to search more modes around the target)")
     i = min(cand, key=lambda j: abs(sc.freq_hz[j] - target_hz))
     f_r = float(sc.freq_hz[i])
     oc = eigenmodes(model, f_r, min(6, n_modes + 2), open_circuit=True)
@@ -496,15 +568,16 @@ def harmonic_direct(model: FEModel, freqs_hz, *, lossy: bool = True, return_fiel
     sc = model.scale(n)
     S = sp.diags(sc)
     Ass, Bss = (S @ Ass @ S).tocsc(), (S @ Bss @ S).tocsc()
-    for k, f in enumerate(freqs):
-        w = TWO_PI * f
-        x = sc * spla.splu((Ass - w * w * Bss).tocsc(), permc_spec="COLAMD").solve(sc * rhs)
-        Q = -TWO_PI * (rowV @ x + AVV)
-        Y[k] = 1j * w * complex(np.ravel(Q)[0])
-        tip[k] = model.tip[:n] @ x
-        rear[k] = model.rear[:n] @ x
-        if return_fields:
-            xs.append(np.append(x, 1.0))
+    with single_thread_blas():
+        for k, f in enumerate(freqs):
+            w = TWO_PI * f
+            x = sc * spla.splu((Ass - w * w * Bss).tocsc(), permc_spec="COLAMD").solve(sc * rhs)
+            Q = -TWO_PI * (rowV @ x + AVV)
+            Y[k] = 1j * w * complex(np.ravel(Q)[0])
+            tip[k] = model.tip[:n] @ x
+            rear[k] = model.rear[:n] @ x
+            if return_fields:
+                xs.append(np.append(x, 1.0))
     if return_fields:
         return Y, tip, rear, xs
     return Y, tip, rear
@@ -539,10 +612,11 @@ def harmonic_modal(model: FEModel, freqs_hz, modes: Modes, *, lossy: bool = True
     scale = model.scale(n)
     S = sp.diags(scale)
     As, Bs = (S @ A[:n, :n] @ S).tocsc(), (S @ Bss @ S).tocsc()
-    for fr in f_ref:
-        w0 = TWO_PI * fr
-        y0 = spla.splu((As - w0 * w0 * Bs).tocsc(), permc_spec="COLAMD").solve(scale * rhs)
-        cols += [(scale * y0.real)[:, None], (scale * y0.imag)[:, None]]
+    with single_thread_blas():
+        for fr in f_ref:
+            w0 = TWO_PI * fr
+            y0 = spla.splu((As - w0 * w0 * Bs).tocsc(), permc_spec="COLAMD").solve(scale * rhs)
+            cols += [(scale * y0.real)[:, None], (scale * y0.imag)[:, None]]
     # balanced basis (see FEModel.scale): orthonormalise S^-1 W, then map back
     W = np.hstack(cols) / scale[:, None]
     nrm = np.linalg.norm(W, axis=0)
@@ -764,13 +838,15 @@ def solve_fe2d(params, *, progress=None) -> FE2DOutput:
     opt = params.fe
     segs = expand_layers(params)
     say(0.0, f"fe2d: mesh (h = {opt.mesh_size * 1e3:.2f} mm, P{opt.element_order})")
-    model = build_model(segs, materials_of(segs, params.materials), opt)
-    sw = params.sweep
-    return analyse(model, target_hz=params.target_frequency,
-                   band=(sw.search_low, sw.search_high), n_modes=opt.n_modes,
-                   half_width=sw.half_width, points=sw.points, drive_hz=params.drive.frequency,
-                   voltage=params.drive.voltage_amplitude, method=opt.harmonic_method,
-                   min_points_per_wavelength=opt.min_points_per_wavelength, progress=say)
+    with single_thread_blas():
+        model = build_model(segs, {sg.material: params.material(sg.material) for sg in segs}, opt)
+        sw = params.sweep
+        return analyse(model, target_hz=params.target_frequency,
+                       band=(sw.search_low, sw.search_high), n_modes=opt.n_modes,
+                       half_width=sw.half_width, points=sw.points,
+                       drive_hz=params.drive.frequency, voltage=params.drive.voltage_amplitude,
+                       method=opt.harmonic_method,
+                       min_points_per_wavelength=opt.min_points_per_wavelength, progress=say)
 
 
 # --------------------------------------------------------------------------- tradeoff

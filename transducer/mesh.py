@@ -4,13 +4,14 @@ The mesh is built from the axial segments of :func:`transducer.geometry.expand_l
 (or any objects with the same attributes: ``kind, material, z0, z1, r_inner, r_outer0,
 r_outer1, profile, poling`` and ``r_outer(z)``):
 
-* **z-levels.** Every segment end is a level; each segment is cut into
-  ``n = max(min_layer_elements, ceil(L / h))`` slices. With ``grading = g < 1`` the slices are
-  clustered toward both ends of every segment (material interfaces) by the map
-  ``z(t) = z0 + L [t - (1 - g) sin(2 pi t) / (2 pi)]`` whose end slope is ``g`` times the mean
-  (so the interface slice is ``g h`` and the mid slice ``(2 - g) h``).
+* **z-levels.** Every segment end is a level; each segment is cut into slices of size h
+  (at least ``min_layer_elements``). With ``grading = g < 1`` the slices start at g h at both
+  ends of every segment (material interfaces) and grow geometrically by 1.5 up to h; the
+  radial bands are graded the same way toward every radial breakpoint except the axis. The
+  re-entrant corners (ring bore against a cover, horn step) sit at such interface/breakpoint
+  crossings, where the strain is singular and the refinement pays off most.
 * **radial nodes.** All inner and outer radii of all segments are breakpoints of one global
-  radial node list (each band between breakpoints cut into ``ceil(width / h)`` equal pieces),
+  radial node list (each band between breakpoints cut into pieces of about h, graded as above),
   so nodes coincide on every interface between two segments (conforming mesh, one node set).
   On the interior levels of a tapered (cone / exponential) segment the outer radius r_o(z) is
   not a breakpoint: the global nodes below ``r_o(z) - h_band / 2`` plus r_o(z) are used.

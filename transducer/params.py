@@ -226,6 +226,25 @@ class Params:
         "unit": "Hz", "gt": 0.0, "le": 1e6,
         "doc": "design frequency: the working mode is the resonance nearest to it",
         "source": "DESIGN.md s3"})
+    assembly_loss_factor: float | None = field(default=0.01, metadata={
+        "ge": 0.0, "lt": 1.0,
+        "doc": "structural loss factor eta of every metal part, standing for the losses of the "
+               "bolted, loaded assembly (joints, mounting, load): mechanical Q of the assembly "
+               "~ 1/eta. Unset = each metal's own (material-only) loss factor, which gives Q ~ 5000 "
+               "and tip amplitudes of ~0.7 mm at 200 V - no real stack survives that",
+        "source": "assumption: assembly Q ~ 100 (loaded Langevin transducers: Q 50-500, "
+                  "e.g. Sherrit et al. 1999 USDC model; DESIGN.md s3 'Qm of the assembly')"})
+
+    def material(self, name: str):
+        """The material of a layer as the models must use it (inline entries win over built-ins;
+        metals carry ``assembly_loss_factor`` when it is set)."""
+        from dataclasses import replace
+
+        from .materials import IsotropicMaterial, get_material
+        mat = get_material(name, self.materials)
+        if isinstance(mat, IsotropicMaterial) and self.assembly_loss_factor is not None:
+            mat = replace(mat, loss_factor=self.assembly_loss_factor)
+        return mat
 
     def __post_init__(self):
         from dataclasses import fields

@@ -94,7 +94,7 @@ def build_stack(params, segments: tuple[Segment, ...] | None = None) -> Stack1D:
     jpz = 0
     zpz = []
     for s in segs:
-        mat = get_material(s.material, params.materials)
+        mat = params.material(s.material)
         if s.kind == "piezo":
             assert isinstance(mat, PiezoMaterial)
             area = float(s.area(s.z0))

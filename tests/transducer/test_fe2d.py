@@ -20,7 +20,7 @@ from scipy.optimize import brentq
 from scipy.special import j0, j1
 
 from transducer.fe_params import FEOptions
-from transducer.fem import (build_model, capacitance, clamped_capacitance, eigenmodes,
+from transducer.fem import (build_model, capacitance, clamped_capacitance,
                             harmonic_direct, harmonic_modal, solve_fe2d, working_mode)
 from transducer.geometry import Segment
 from transducer.materials import get_material
@@ -201,3 +201,41 @@ def test_fe_fields_for_vtu():
     # metal (outside the ceramic) is ground
     assert np.all(phi[o.fe_points[:, 1] < 0.03 - 1e-9] == 0)
     assert np.all(o.fe_point_data["von_mises"] > -1e-6 * o.fe_point_data["von_mises"].max())
+
+
+def test_stage_fe2d_summary_and_vtu(tmp_path):
+    """transducer.solve with fidelity fe2d: figures from the FE, VTU written and readable."""
+    import meshio
+    import transducer
+    p = Params(fidelity="fe2d", fe=FEOptions(mesh_size=5e-3))
+    res = transducer.solve(p, circuit_backend="analytic")
+    s = res.summary()
+    assert s["fidelity"] == "fe2d"
+    direct = solve_fe2d(p)
+    assert s["f_r_hz"] == pytest.approx(direct.f_r_hz, rel=1e-12)
+    assert s["tip_amplitude_m"] == pytest.approx(
+        abs(direct.tip_displacement_per_volt) * p.drive.voltage_amplitude, rel=1e-9)
+    files = res.export(tmp_path)
+    vtu = [f for f in files if str(f).endswith(".vtu")]
+    assert len(vtu) == 1
+    m = meshio.read(vtu[0])
+    assert "von_mises" in m.point_data and "mode_shape" in m.point_data
+    assert m.points.shape[1] == 3 and np.all(m.points[:, 2] == 0)
+
+
+def test_copper_shim_electrodes_join_their_electrode():
+    """0.2 mm copper shims between rings (DESIGN.md s3 option): a shim between two hot faces
+    is part of the hot electrode, so the four rings stay in parallel - the capacitance is the
+    same four rings' (within the shims' small clamping change), not a short circuit."""
+    from transducer.params import reference_layers
+    r = list(reference_layers())
+    pz = lambda pol: Layer(kind="piezo", material="PZT-8", length=0.005, outer_diameter=0.025,
+                           inner_diameter=0.010, rings=1, poling=pol)
+    cu = Layer(kind="metal", material="copper", length=0.0002, outer_diameter=0.025,
+               inner_diameter=0.010)
+    opt = FEOptions(mesh_size=5e-3)
+    shim = solve_fe2d(Params(layers=(r[0], pz(1), cu, pz(-1), cu, pz(1), cu, pz(-1), r[2], r[3]),
+                             fidelity="fe2d", fe=opt))
+    plain = solve_fe2d(Params(fidelity="fe2d", fe=opt))
+    assert abs(shim.capacitance_f / plain.capacitance_f - 1) < 0.02
+    assert abs(shim.k_eff2 / plain.k_eff2 - 1) < 0.05

@@ -87,3 +87,13 @@ def test_tradeoff_rows():
     assert fe[(2, 4e-3)]["f_r_err"] < fe[(1, 4e-3)]["f_r_err"]
     assert ref["rate"] > 1.0
     assert all(r["wall_s"] > 0 for r in rows)
+
+
+def test_single_thread_blas_restores():
+    from transducer.fem import _openblas_handles, single_thread_blas
+    before = [int(get()) for _, get, _ in _openblas_handles()]
+    with single_thread_blas():
+        inside = [int(get()) for _, get, _ in _openblas_handles()]
+    after = [int(get()) for _, get, _ in _openblas_handles()]
+    assert after == before
+    assert all(n == 1 for n in inside)
