@@ -60,67 +60,15 @@ TWO_PI = 2.0 * math.pi
 # --------------------------------------------------------------------------- BLAS threads
 @contextlib.contextmanager
 def single_thread_blas():
-    """Run the enclosed code with OpenBLAS on one thread, then restore.
+    """Run the enclosed code with BLAS on one thread, then restore (threadpoolctl).
 
     ARPACK's Lanczos steps are BLAS-1/2 operations on vectors of 1e4-1e5 entries: threading
     them buys nothing and, on a shared 2-core machine, OpenBLAS's spinning threads made one
-    eigensolve 10x slower (5.5 s -> 0.58 s for 20k DOFs, measured). Uses threadpoolctl when it
-    is installed, otherwise the ``*_set_num_threads`` entry points of the OpenBLAS libraries
-    already loaded by numpy/scipy (found in /proc/self/maps); does nothing elsewhere.
+    eigensolve 10x slower (5.5 s -> 0.58 s for 20k DOFs, measured).
     """
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        threadpool_limits = None
-    if threadpool_limits is not None:
-        with threadpool_limits(limits=1, user_api="blas"):
-            yield
-        return
-    saved = []
-    for lib, get, put in _openblas_handles():
-        try:
-            saved.append((put, int(get())))
-            put(1)
-        except Exception:       # noqa: BLE001 - best effort, never fatal
-            pass
-    try:
+    from threadpoolctl import threadpool_limits
+    with threadpool_limits(limits=1, user_api="blas"):
         yield
-    finally:
-        for put, n in saved:
-            put(n)
-
-
-_OPENBLAS = None
-
-
-def _openblas_handles():
-    global _OPENBLAS
-    if _OPENBLAS is None:
-        import ctypes
-        out = []
-        try:
-            with open("/proc/self/maps") as fh:
-                paths = sorted({ln.split()[-1] for ln in fh if "openblas" in ln.lower()
-                                and ln.split()[-1].startswith("/")})
-        except OSError:
-            paths = []
-        for path in paths:
-            try:
-                lib = ctypes.CDLL(path)
-            except OSError:
-                continue
-            for suffix in ("", "64_", "_64_", "_"):
-                get = getattr(lib, "scipy_openblas_get_num_threads" + suffix, None) or \
-                    getattr(lib, "openblas_get_num_threads" + suffix, None)
-                put = getattr(lib, "scipy_openblas_set_num_threads" + suffix, None) or \
-                    getattr(lib, "openblas_set_num_threads" + suffix, None)
-                if get is not None and put is not None:
-                    get.restype = ctypes.c_int
-                    put.argtypes = [ctypes.c_int]
-                    out.append((lib, get, put))
-                    break
-        _OPENBLAS = out
-    return _OPENBLAS
 
 
 # --------------------------------------------------------------------------- weak forms
