@@ -90,10 +90,14 @@ def test_tradeoff_rows():
 
 
 def test_single_thread_blas_restores():
-    from transducer.fem import _openblas_handles, single_thread_blas
-    before = [int(get()) for _, get, _ in _openblas_handles()]
+    from threadpoolctl import threadpool_info
+
+    from transducer.fem import single_thread_blas
+
+    def blas_threads():
+        return [d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"]
+    before = blas_threads()
     with single_thread_blas():
-        inside = [int(get()) for _, get, _ in _openblas_handles()]
-    after = [int(get()) for _, get, _ in _openblas_handles()]
-    assert after == before
-    assert all(n == 1 for n in inside)
+        inside = blas_threads()
+    assert blas_threads() == before
+    assert inside and all(n == 1 for n in inside)
