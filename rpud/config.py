@@ -40,7 +40,8 @@ class Design:
     name: str = field(default="reference RPUD (DESIGN.md)", metadata={
         "doc": "design name shown on the report cover"})
     seed: int = field(default=1, metadata={
-        "ge": 0, "doc": "master random seed (stages derive their own streams from it)"})
+        "ge": 0, "doc": "recorded in the summary for provenance; each stochastic stage has its own "
+                        "seed key (e.g. chips.seed) so studies can vary one without the others"})
 
 
 @dataclass(frozen=True)
@@ -161,8 +162,9 @@ def _convert(path: str, tp: Any, value: Any, meta: dict) -> Any:
     args = typing.get_args(tp)
     if origin in (typing.Union, types.UnionType):
         non_none = [a for a in args if a is not type(None)]
-        if value is None:
-            return None
+        if value is None or (type(None) in args and str not in non_none
+                             and isinstance(value, str) and value.lower() == "none"):
+            return None  # TOML has no null: "none" unsets an optional key
         if len(non_none) == 1:
             return _convert(path, non_none[0], value, meta)
         for a in non_none:  # e.g. str | float: first that fits

@@ -102,9 +102,42 @@ def tune(params: Params | None = None, key: str = "horn.length", target_hz: floa
             raise ValueError(f"{key}: f_r cannot reach {target_hz} Hz by changing it (stopped "
                              f"at {b:.6g} m)")
     x = x0 if a == b else brentq(g, min(a, b), max(a, b), xtol=xtol * x0, rtol=1e-12)
+    if params.fidelity == "fe2d":
+        x = _refine_fe2d(params, key, x, target_hz)
     p = with_value(params, key, x)
     res = None
     if solve_result:
         from .stage import solve
         res = solve(p)
-    return TuneResult(value=float(x), params=p, result=res, key=key, f_r_hz=f_r_of(p))
+    f_final = res.f_r_hz if res is not None else (
+        _f_r_fe2d(p) if params.fidelity == "fe2d" else f_r_of(p))
+    return TuneResult(value=float(x), params=p, result=res, key=key, f_r_hz=f_final)
+
+
+def _f_r_fe2d(params: Params) -> float:
+    from .fem import solve_fe2d
+    return solve_fe2d(params).f_r_hz
+
+
+def _refine_fe2d(params: Params, key: str, x_tm: float, target_hz: float,
+                 rtol: float = 1e-5, max_iter: int = 10) -> float:
+    """Secant iteration on the fe2d f_r, started from the tm1d-tuned value.
+
+    The FE f_r of the reference lies ~3.5 % below tm1d (radial inertia, horn step, bore), so
+    the tm1d value is a close first guess; f_r is smooth and monotone in a length, and the
+    secant converges in 3-5 FE solves.
+    """
+    def g(x):
+        return _f_r_fe2d(with_value(params, key, x)) - target_hz
+
+    x1, g1 = x_tm, g(x_tm)
+    x2 = x_tm * (1.0 + g1 / target_hz)          # f ~ 1/L: first step from the relative error
+    for _ in range(max_iter):
+        g2 = g(x2)
+        if abs(g2) <= rtol * target_hz:
+            return x2
+        if g2 == g1:
+            break
+        x1, g1, x2 = x2, g2, x2 - g2 * (x2 - x1) / (g2 - g1)
+    raise ValueError(f"{key}: fe2d tuning did not reach {target_hz} Hz within {max_iter} FE solves "
+                     f"(last f_r error {g2:.3g} Hz at {x2:.6g} m)")

@@ -236,9 +236,16 @@ def _stability_section(run_dir: Path) -> str:
                    "method's failure point.</p>")
         return "".join(out)
     rows = json.loads(f.read_text())
+    named = ("stage", "method", "what", "failure", "limit", "behaviour")
+
+    def measured(r: dict) -> str:
+        if r.get("limit") is not None:
+            return _fmt(r["limit"])
+        return "; ".join(f"{k.replace('_', ' ')} = {_fmt(v)}" for k, v in r.items()
+                         if k not in named and not isinstance(v, (list, dict)))
     out.append(_table(["stage", "method", "failure point", "measured limit", "how it fails"],
-                      [[_fmt(r.get("stage")), _fmt(r.get("method")), _fmt(r.get("what")),
-                        _fmt(r.get("limit")), _fmt(r.get("behaviour"))] for r in rows]))
+                      [[_fmt(r.get("stage")), _fmt(r.get("method")), _fmt(r.get("what", r.get("failure"))),
+                        measured(r), _fmt(r.get("behaviour", ""))] for r in rows]))
     return "".join(out)
 
 

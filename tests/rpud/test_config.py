@@ -87,3 +87,22 @@ def test_resolve_order_and_unknown_section(tmp_path):
 def test_describe_lists_every_leaf_key():
     keys = {r["key"] for r in describe(Toy, "toy")}
     assert {"toy.voltage", "toy.leaves[i].length", "toy.leaf.kind", "toy.optional"} <= keys
+
+
+def test_none_unsets_an_optional_key():
+    t = build(Toy, {"optional": "none"}, "toy")
+    assert t.optional is None
+    assert build(Toy, {"optional": 2.0}, "toy").optional == 2.0
+
+
+def test_result_files_are_readable_by_others(tmp_path):
+    import os
+    import stat
+
+    from rpud.io import atomic_write_text
+    old = os.umask(0o022)
+    try:
+        p = atomic_write_text(tmp_path / "x.txt", "hi")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o644
