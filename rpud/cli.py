@@ -71,6 +71,8 @@ def build_parser() -> argparse.ArgumentParser:
             sp.add_argument("--scene", help="scene to run (e.g. box_settle, transport)")
             sp.add_argument("--unsafe-dt", action="store_true",
                             help="allow a time step above the stability limit (the watchdog still runs)")
+            sp.add_argument("--resume", type=Path, metavar="CHECKPOINT",
+                            help="continue an interrupted run from its checkpoint file")
 
     pc = sub.add_parser("config", help="show, check or document the configuration")
     csub = pc.add_subparsers(dest="config_command", metavar="ACTION")
@@ -141,6 +143,14 @@ def _print_summary(outcome, echo=print) -> None:
 
 
 def _cmd_run(args, stages, only=None) -> int:
+    if getattr(args, "resume", None):
+        from .pipeline import resume
+        outcome = resume(stages["chips"], args.resume, args.out or default_folder(), force=args.force,
+                         quiet=args.quiet, command=sys.argv)
+        if not args.quiet:
+            _print_summary(outcome)
+        print(f"run folder: {outcome.folder.resolve()}")
+        return 0
     config = _resolve(args, stages)
     if getattr(args, "tune", None):
         import transducer

@@ -17,6 +17,7 @@ it; a changed key reruns that stage and the stages downstream of it.
 """
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import hashlib
 import logging
@@ -208,9 +209,13 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
         if not quiet:
             echo(f"[{stage.name}] running ...")
         kwargs = stage.adapter(params, upstream) if coupled else {}
+        run_params = params
+        if getattr(params, "output_dir", None) == "":
+            # frames/checkpoints go into this run folder; not part of the cache key
+            run_params = dataclasses.replace(params, output_dir=str(out_dir.resolve()))
         t0 = time.perf_counter()
         with Progress(stage.name, enabled=None if not quiet else False) as progress:
-            result = stage.module.solve(params, progress=progress, **kwargs)
+            result = stage.module.solve(run_params, progress=progress, **kwargs)
         wall = time.perf_counter() - t0
         if use_cache:
             try:
@@ -252,6 +257,45 @@ def _summary(config: Config, stages: dict[str, Stage], done: dict[str, StageRun]
         out[name] = s
         out["warnings"].extend(f"{name}: {w}" for w in s.get("warnings", []) or [])
     return out
+
+
+def resume(stage: Stage, checkpoint: Path, folder: Path, *, force: bool = False,
+           quiet: bool = False, command: list[str] | None = None) -> RunOutcome:
+    """Continue an interrupted run of ``stage`` from its checkpoint into ``folder``."""
+    checkpoint = Path(checkpoint)
+    if not checkpoint.exists():
+        raise RunError(f"--resume {checkpoint}: no such checkpoint")
+    if not hasattr(stage.module, "resume"):
+        raise RunError(f"stage {stage.name} cannot resume from a checkpoint")
+    folder = Path(folder)
+    prepare_folder(folder, force)
+    handler = _setup_log(folder)
+    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    try:
+        out_dir = folder / stage.name
+        out_dir.mkdir(parents=True, exist_ok=True)
+        t0 = time.perf_counter()
+        with Progress(stage.name, enabled=None if not quiet else False) as progress:
+            result = stage.module.resume(checkpoint, progress=progress, output_dir=str(out_dir.resolve()))
+        wall = time.perf_counter() - t0
+        result.to_npz(out_dir / "result.npz")
+        files = list(result.export(out_dir) or [])
+        s = dict(result.summary())
+        s.update(wall_s=wall, cached=False, coupled_to=[], resumed_from=str(checkpoint),
+                 files=[_relative(f, folder) for f in files])
+        summary = {"design": f"resumed {stage.name} run", "config_hash": "", "seed": None,
+                   "started_utc": started, "command": command or [], "stages_available": [stage.name],
+                   "stages_run": [stage.name], "timings_s": {stage.name: wall}, "total_wall_s": wall,
+                   "versions": versions(), stage.name: s,
+                   "warnings": [f"{stage.name}: {w}" for w in s.get("warnings", []) or []]}
+        atomic_write_json(folder / "summary.json", summary)
+        return RunOutcome(folder, summary, {stage.name: StageRun(stage.name, result, "", wall, False, files)})
+    except BaseException as exc:
+        atomic_write_text(folder / "FAILED.txt", "".join(traceback.format_exception(exc)))
+        raise
+    finally:
+        log.removeHandler(handler)
+        handler.close()
 
 
 def _relative(path: Path | str, folder: Path) -> str:

@@ -1,0 +1,9 @@
+"""chips - stage 4 of rpud: DEM of rock chips (spheres; Hertz-Mindlin with history and rolling
+friction), numba kernels under an engine with one visible step order. See docs/chips.md."""
+from . import _jit  # noqa: F401  (fixes the numba threading layer before any kernel compiles)
+from .engine import BlowUpError, Simulation
+from .params import PRESETS, Params
+from .stage import Result, ToolMotion, resume, solve
+
+__all__ = ["Params", "PRESETS", "solve", "resume", "Result", "ToolMotion", "Simulation",
+           "BlowUpError"]

@@ -1,0 +1,58 @@
+"""JIT settings of the chips stage: the one place that configures numba.
+
+The OpenMP threading layer is fixed before any kernel compiles (TBB ran 13x slower on the
+development machine). Every kernel module imports `njit` / `pjit` from here so the options
+(`cache=True`, `fastmath=True`, no bounds checks) are set once.
+
+`fastmath` lets LLVM reassociate sums and use fused multiply-adds: results stay deterministic for
+a given machine, build and thread count, but differ in the last bits from a strict IEEE build.
+NaN detection is therefore done in numpy (`np.isfinite`) outside the kernels, never inside them.
+Setting NUMBA_DISABLE_JIT=1 runs every kernel as plain Python (slow, for debugging and coverage).
+"""
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
+# Idle OpenMP threads sleep instead of spinning: on a shared 2-core machine spinning threads
+# steal the time slice of the thread everyone waits for; measured 2 threads 0.5-2.3e6 vs
+# 0.6-1.2e7 particle-steps/s (box_settle N = 5,000, loaded machine; docs/chips.md Performance)
+os.environ.setdefault("OMP_WAIT_POLICY", "passive")
+
+import numba  # noqa: E402
+
+numba.config.THREADING_LAYER = "omp"
+
+_OPTS = dict(cache=True, fastmath=True, nogil=True, error_model="numpy", boundscheck=False)
+
+#: serial kernel decorator
+njit = numba.njit(**_OPTS)
+#: row functions called from kernels with many array arguments: inlined at the numba IR level
+#: (a real call would pay the NRT reference counting of every array argument, per row)
+njit_inline = numba.njit(inline="always", **_OPTS)
+#: parallel kernel decorator (uses numba.prange)
+pjit = numba.njit(parallel=True, **_OPTS)
+#: parallel kernel whose floating-point results must not depend on how the code is split
+#: (fastmath without reassociation; fused multiply-add contraction is still allowed)
+pjit_strict = numba.njit(parallel=True, **{**_OPTS, "fastmath": {"nnan", "ninf", "nsz", "arcp",
+                                                                  "contract", "afn"}})
+prange = numba.prange
+
+JIT_DISABLED = bool(numba.config.DISABLE_JIT)
+
+
+def set_threads(n: int) -> int:
+    """Set the numba thread count (0 = all cores numba sees); return the count in use."""
+    if n <= 0:
+        n = numba.config.NUMBA_NUM_THREADS
+    n = min(n, numba.config.NUMBA_NUM_THREADS)
+    numba.set_num_threads(n)
+    return n
+
+
+def threading_layer() -> str:
+    """Name of the threading layer numba actually uses (after a parallel kernel ran)."""
+    try:
+        return numba.threading_layer()
+    except ValueError:
+        return numba.config.THREADING_LAYER

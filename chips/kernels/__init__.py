@@ -1,0 +1,1 @@
+"""numba kernels of the chips engine: plain arrays in, plain arrays out (no Python objects)."""

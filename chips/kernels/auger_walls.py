@@ -1,0 +1,91 @@
+"""Contacts of spheres with the moving analytic auger (chips/auger.py, engineer C2's geometry).
+
+Each step the tool has turned by phi(t) about the world z axis and moved by z_tool(t); a world
+centre p maps to the tool frame by rotating by -phi and subtracting z_tool, `auger_contacts`
+returns up to three contacts (shaft, flight, tip - one per component), normals and contact
+points go back to the world frame, and the tool's surface velocity at the world contact point c
+is Omega e_z x c + dz_tool/dt e_z (`auger.wall_velocity`); the tool spins at Omega e_z for the
+rolling model. The contact law is `contact.sphere_contact` with the wall's material row.
+
+Candidates: the spheres within R_o + r + skin of the axis and above the lowest reach of the tip
+over the whole axial motion (rotation-invariant bounds, so the list stays valid while no sphere
+has moved skin/2). History: 3 slots (one per component) per candidate.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import njit, pjit, prange
+from .. import auger as A
+from .contact import N_HIST, clear_history, sphere_contact
+
+N_COMP = 3
+
+
+@njit
+def component_of(surface_id):
+    """History slot of a surface: shaft 0, flight faces/rim/caps 1, tip 2."""
+    if surface_id == A.SURF_SHAFT:
+        return 0
+    if surface_id == A.SURF_TIP:
+        return 2
+    return 1
+
+
+@njit
+def auger_candidates(x, r, reach, ro, zlow, flags):
+    """flags[i] = 1 if sphere i can touch the tool before the next rebuild."""
+    cnt = 0
+    for i in range(x.shape[0]):
+        rho = np.sqrt(x[i, 0] ** 2 + x[i, 1] ** 2)
+        ok = rho < ro + r[i] + reach and x[i, 2] > zlow - r[i] - reach
+        flags[i] = 1 if ok else 0
+        cnt += flags[i]
+    return cnt
+
+
+@pjit
+def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, g, phi, ztool, omega, zdot, wmat,
+                 ptab, rolling, dt, f, t):
+    """Add the auger's contact forces on the candidate spheres to f, t."""
+    for q in prange(cand.shape[0]):
+        i = cand[q]
+        xt, yt, zt = A.world_to_tool(x[i, 0], x[i, 1], x[i, 2], phi, ztool)
+        out = scratch[q]
+        nc = A.auger_contacts(xt, yt, zt, r[i], g, out)
+        used = 0
+        ri = r[i]
+        a = mat[i]
+        for c in range(nc):
+            comp = component_of(int(out[c, 7]))
+            used |= 1 << comp
+            k = q * N_COMP + comp
+            enx, eny, enz = A.tool_to_world_vec(out[c, 1], out[c, 2], out[c, 3], phi)
+            cx, cy, cz = A.tool_to_world(out[c, 4], out[c, 5], out[c, 6], phi, ztool)
+            vwx, vwy, vwz = A.wall_velocity(cx, cy, cz, omega, zdot)
+            F0, F1, F2, c0, c1, c2, M0, M1, M2 = sphere_contact(
+                ahist, k, enx, eny, enz, out[c, 0],
+                v[i, 0] - vwx, v[i, 1] - vwy, v[i, 2] - vwz,
+                ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
+                w[i, 0], w[i, 1], w[i, 2] - omega,
+                ri, m[i], ptab[a, wmat, 0], ptab[a, wmat, 1], ptab[a, wmat, 2],
+                ptab[a, wmat, 3], ptab[a, wmat, 4], rolling, dt)
+            f[i, 0] += F0
+            f[i, 1] += F1
+            f[i, 2] += F2
+            t[i, 0] -= ri * c0 + M0
+            t[i, 1] -= ri * c1 + M1
+            t[i, 2] -= ri * c2 + M2
+        for comp in range(N_COMP):
+            if not (used >> comp) & 1:
+                clear_history(ahist, q * N_COMP + comp)
+
+
+@njit
+def remap_auger_history(cand, ahist, old_slot_of, perm, old_ahist):
+    """Carry history: old_slot_of[old particle index] = its old candidate row (-1 if none)."""
+    for q in range(cand.shape[0]):
+        o = old_slot_of[perm[cand[q]]]
+        for comp in range(N_COMP):
+            for c in range(N_HIST):
+                ahist[q * N_COMP + comp, c] = old_ahist[o * N_COMP + comp, c] if o >= 0 else 0.0

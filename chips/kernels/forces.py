@@ -1,0 +1,144 @@
+"""Contact forces of one step in one parallel pass: pair rows (half list) and wall rows.
+
+Threads own contiguous blocks of rows (particles are sorted by cell, so a block is a slab of
+space). A pair (i, j > i) adds to j directly when j is in the same block and to the block's ghost
+buffer otherwise; after the pass the ghost buffers are summed into f, t in a fixed order. Every
+pair is computed once (Newton's third law) on any thread count, and the result is deterministic
+for a given thread count (static blocks, fixed summation order). Blocks split the neighbour
+slots evenly (`plan_blocks`).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import pjit, prange
+from .contact import sphere_contact
+from .walls import wall_row
+
+
+def plan_blocks(rowptr: np.ndarray, nbr: np.ndarray, nblocks: int):
+    """Block bounds (nblocks + 1) splitting the slots evenly, and each block's ghost window:
+    goff (nblocks + 1, prefix offsets into the ghost buffer); block c's ghost rows are
+    bounds[c+1] .. bounds[c+1] + glen[c] - 1."""
+    n = rowptr.size - 1
+    targets = np.linspace(0, rowptr[-1], nblocks + 1)
+    bounds = np.searchsorted(rowptr, targets).astype(np.int64)
+    bounds[0] = 0
+    bounds[-1] = n
+    bounds = np.maximum.accumulate(np.minimum(bounds, n))
+    glen = np.zeros(nblocks, dtype=np.int64)
+    for c in range(nblocks):
+        a, b = rowptr[bounds[c]], rowptr[bounds[c + 1]]
+        if b > a:
+            glen[c] = max(int(nbr[a:b].max()) + 1 - int(bounds[c + 1]), 0)
+    goff = np.zeros(nblocks + 1, dtype=np.int64)
+    np.cumsum(glen, out=goff[1:])
+    return bounds, goff
+
+
+@pjit
+def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
+    """Overwrite f, t with all pair and static-wall contact forces and torques.
+    touch[k] = 1 marks a slot whose history may be non-zero: open slots with touch 0 skip the
+    history entirely (most listed pairs do not touch; this saves a cache line per slot)."""
+    nb = bounds.shape[0] - 1
+    for c in prange(nb):
+        lo = bounds[c]
+        hi = bounds[c + 1]
+        g0 = goff[c]
+        for i in range(lo, hi):
+            for d in range(3):
+                f[i, d] = 0.0
+                t[i, d] = 0.0
+        for q in range(goff[c], goff[c + 1]):
+            for d in range(3):
+                gf[q, d] = 0.0
+                gt[q, d] = 0.0
+        for i in range(lo, hi):
+            xi0 = x[i, 0]
+            xi1 = x[i, 1]
+            xi2 = x[i, 2]
+            ri = r[i]
+            mi = m[i]
+            ai = mat[i]
+            fx = 0.0
+            fy = 0.0
+            fz = 0.0
+            tx = 0.0
+            ty = 0.0
+            tz = 0.0
+            for k in range(rowptr[i], rowptr[i + 1]):
+                j = nbr[k]
+                d0 = xi0 - x[j, 0]
+                d1 = xi1 - x[j, 1]
+                d2 = xi2 - x[j, 2]
+                rj = r[j]
+                rsum = ri + rj
+                dd = d0 * d0 + d1 * d1 + d2 * d2
+                if dd >= rsum * rsum:
+                    if touch[k]:
+                        for q in range(hist.shape[1]):
+                            hist[k, q] = 0.0
+                        touch[k] = 0
+                    continue
+                touch[k] = 1
+                dist = math.sqrt(dd)
+                inv = 1.0 / dist
+                mj = m[j]
+                aj = mat[j]
+                F0, F1, F2, c0, c1, c2, M0, M1, M2 = sphere_contact(
+                    hist, k, d0 * inv, d1 * inv, d2 * inv, rsum - dist,
+                    v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
+                    ri * w[i, 0] + rj * w[j, 0], ri * w[i, 1] + rj * w[j, 1],
+                    ri * w[i, 2] + rj * w[j, 2],
+                    w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+                    ri * rj / rsum, mi * mj / (mi + mj),
+                    ptab[ai, aj, 0], ptab[ai, aj, 1], ptab[ai, aj, 2], ptab[ai, aj, 3],
+                    ptab[ai, aj, 4], rolling, dt)
+                fx += F0
+                fy += F1
+                fz += F2
+                tx -= ri * c0 + M0
+                ty -= ri * c1 + M1
+                tz -= ri * c2 + M2
+                if j < hi:
+                    f[j, 0] -= F0
+                    f[j, 1] -= F1
+                    f[j, 2] -= F2
+                    t[j, 0] += M0 - rj * c0
+                    t[j, 1] += M1 - rj * c1
+                    t[j, 2] += M2 - rj * c2
+                else:
+                    q = g0 + j - hi
+                    gf[q, 0] -= F0
+                    gf[q, 1] -= F1
+                    gf[q, 2] -= F2
+                    gt[q, 0] += M0 - rj * c0
+                    gt[q, 1] += M1 - rj * c1
+                    gt[q, 2] += M2 - rj * c2
+            f[i, 0] += fx
+            f[i, 1] += fy
+            f[i, 2] += fz
+            t[i, 0] += tx
+            t[i, 1] += ty
+            t[i, 2] += tz
+            # static walls of row i (planes, cylinders)
+            if wrowptr[i + 1] > wrowptr[i]:
+                fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
+                                                  ptab, rolling, dt, wrowptr, wnbr, whist)
+                f[i, 0] += fx
+                f[i, 1] += fy
+                f[i, 2] += fz
+                t[i, 0] += tx
+                t[i, 1] += ty
+                t[i, 2] += tz
+    for c in range(nb):
+        hi = bounds[c + 1]
+        for q in range(goff[c + 1] - goff[c]):
+            j = hi + q
+            for d in range(3):
+                f[j, d] += gf[goff[c] + q, d]
+                t[j, d] += gt[goff[c] + q, d]

@@ -1,0 +1,127 @@
+"""Velocity-Verlet integration of sphere translation and rotation (LIGGGHTS `fix nve/sphere`;
+Allen & Tildesley 1987 s3.2):
+
+    first half:  v += dt/2 (F/m + g);  x += dt v;  w += dt/2 T/I
+    (forces at the new positions)
+    second half: v += dt/2 (F/m + g);  w += dt/2 T/I
+
+with I = 2/5 m r^2 for a solid sphere. Second order in dt; symplectic for conservative forces,
+so an elastic system's energy error stays bounded and falls as dt^2 (tests/chips/test_energy.py).
+The kernels use fastmath without reassociation (`pjit_strict`), so splitting or fusing the
+kicks (`second_then_first`) gives the same bits - needed for restart == continuous.
+Orientations of spheres are not needed (isotropic); clumps will add quaternions.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .._jit import njit, pjit_strict, prange
+
+N_CHUNKS = 16  # fixed chunking of reductions: deterministic for any thread count
+
+
+@pjit_strict
+def first_half(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_disp2):
+    """Kick + drift; out_max_disp2[0] = max_i |x_i - x0_i|^2 (x0 = positions at the last
+    neighbour build)."""
+    n = x.shape[0]
+    h = 0.5 * dt
+    part = np.zeros(N_CHUNKS)
+    size = (n + N_CHUNKS - 1) // N_CHUNKS
+    for c in prange(N_CHUNKS):
+        best = 0.0
+        for i in range(c * size, min(n, (c + 1) * size)):
+            im = inv_m[i]
+            ii = inv_i[i]
+            v0 = v[i, 0] + h * (f[i, 0] * im + g0)
+            v1 = v[i, 1] + h * (f[i, 1] * im + g1)
+            v2 = v[i, 2] + h * (f[i, 2] * im + g2)
+            v[i, 0] = v0
+            v[i, 1] = v1
+            v[i, 2] = v2
+            x[i, 0] += dt * v0
+            x[i, 1] += dt * v1
+            x[i, 2] += dt * v2
+            w[i, 0] += h * t[i, 0] * ii
+            w[i, 1] += h * t[i, 1] * ii
+            w[i, 2] += h * t[i, 2] * ii
+            d0 = x[i, 0] - x0[i, 0]
+            d1 = x[i, 1] - x0[i, 1]
+            d2 = x[i, 2] - x0[i, 2]
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd > best:
+                best = dd
+        part[c] = best
+    out_max_disp2[0] = part.max()
+
+
+@pjit_strict
+def second_half(v, w, f, t, inv_m, inv_i, g0, g1, g2, dt):
+    """Kick with the new forces."""
+    n = v.shape[0]
+    h = 0.5 * dt
+    for i in prange(n):
+        im = inv_m[i]
+        ii = inv_i[i]
+        v[i, 0] += h * (f[i, 0] * im + g0)
+        v[i, 1] += h * (f[i, 1] * im + g1)
+        v[i, 2] += h * (f[i, 2] * im + g2)
+        w[i, 0] += h * t[i, 0] * ii
+        w[i, 1] += h * t[i, 1] * ii
+        w[i, 2] += h * t[i, 2] * ii
+
+
+@njit
+def kinetic_energy(v, w, m, inertia):
+    """(translational, rotational) kinetic energy, summed in index order (deterministic)."""
+    et = 0.0
+    er = 0.0
+    for i in range(v.shape[0]):
+        et += m[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1] + v[i, 2] * v[i, 2])
+        er += inertia[i] * (w[i, 0] * w[i, 0] + w[i, 1] * w[i, 1] + w[i, 2] * w[i, 2])
+    return 0.5 * et, 0.5 * er
+
+
+@pjit_strict
+def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_disp2):
+    """`second_half` of one step fused with `first_half` of the next (one pass over memory).
+    The two half kicks are applied one after the other, as in the unfused pair of kernels, so
+    the result is the same to the bit (the integrate kernels do not allow reassociation)."""
+    n = x.shape[0]
+    h = 0.5 * dt
+    part = np.zeros(N_CHUNKS)
+    size = (n + N_CHUNKS - 1) // N_CHUNKS
+    for c in prange(N_CHUNKS):
+        best = 0.0
+        for i in range(c * size, min(n, (c + 1) * size)):
+            im = inv_m[i]
+            ii = inv_i[i]
+            a0 = f[i, 0] * im + g0
+            a1 = f[i, 1] * im + g1
+            a2 = f[i, 2] * im + g2
+            v0 = v[i, 0] + h * a0
+            v1 = v[i, 1] + h * a1
+            v2 = v[i, 2] + h * a2
+            v0 = v0 + h * a0
+            v1 = v1 + h * a1
+            v2 = v2 + h * a2
+            v[i, 0] = v0
+            v[i, 1] = v1
+            v[i, 2] = v2
+            x[i, 0] += dt * v0
+            x[i, 1] += dt * v1
+            x[i, 2] += dt * v2
+            w0 = w[i, 0] + h * t[i, 0] * ii
+            w1 = w[i, 1] + h * t[i, 1] * ii
+            w2 = w[i, 2] + h * t[i, 2] * ii
+            w[i, 0] = w0 + h * t[i, 0] * ii
+            w[i, 1] = w1 + h * t[i, 1] * ii
+            w[i, 2] = w2 + h * t[i, 2] * ii
+            d0 = x[i, 0] - x0[i, 0]
+            d1 = x[i, 1] - x0[i, 1]
+            d2 = x[i, 2] - x0[i, 2]
+            dd = d0 * d0 + d1 * d1 + d2 * d2
+            if dd > best:
+                best = dd
+        part[c] = best
+    out_max_disp2[0] = part.max()

@@ -1,0 +1,257 @@
+"""Quaternion rigid-body helpers for clumps (numba kernels on plain arrays).
+
+Convention: q = (w, x, y, z), scalar first, |q| = 1; R(q) maps BODY to WORLD components,
+v_world = q (0, v_body) q*, i.e. R(q) = (w^2 - |e|^2) 1 + 2 e e^T + 2 w [e]x with e = (x, y, z).
+The body frame is the principal frame of the clump (`chips.clumps`: body inertia diagonal,
+I_1 <= I_2 <= I_3); a sphere of the clump sits at x_com + R(q) offset.
+
+Rotation integrator: the symplectic splitting of the free rigid body of Dullweber, Leimkuhler &
+McLachlan (1997, J. Chem. Phys. 107:5840), in the quaternion form NO_SQUISH of Miller, Eleftheriou,
+Pattnaik, Ndirango, Newns & Martyna (2002, J. Chem. Phys. 116:8649) that LAMMPS/LIGGGHTS use for
+rigid bodies. Euler's equations in the body frame, I w' = (I w) x w + tau_b, with L_b = I w:
+
+  kick   L_w <- L_w + (dt/2) tau_w                      (world-frame angular momentum)
+  drift  L_b = R(q)^T L_w, then the free rotor H = sum_k L_k^2 / (2 I_k) is split into its three
+         exactly solvable pieces H_k, composed symmetrically
+             R_1(dt/2) R_2(dt/2) R_3(dt) R_2(dt/2) R_1(dt/2),
+         where R_k(h) turns the body about its own axis k by phi = h L_k / I_k:
+             q <- q (cos phi/2, sin phi/2 e_k),   L_b <- R_k(phi)^T L_b
+         (each piece is the exact flow of H_k; L_w = R(q) L_b is unchanged by every piece)
+  kick   L_w <- L_w + (dt/2) tau_w(new positions)
+
+Properties (Dullweber et al. 1997, s3): symplectic, time-reversible, second order; the world
+angular momentum of a torque-free body is conserved to round-off, |q| = 1 is kept by
+construction (re-normalised each step against round-off drift), the energy error is O(dt^2) and
+bounded (no drift). tests/chips/test_rigid.py checks all of these and the analytic precession
+of a symmetric top.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ._jit import njit
+
+
+@njit
+def quat_normalize(q):
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return np.array([q[0] / n, q[1] / n, q[2] / n, q[3] / n])
+
+
+@njit
+def quat_mul(a, b):
+    """Hamilton product a b (rotation b first, then a)."""
+    return np.array([
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]])
+
+
+@njit
+def quat_conj(q):
+    return np.array([q[0], -q[1], -q[2], -q[3]])
+
+
+@njit
+def quat_to_matrix(q):
+    """R(q): body -> world (module docstring)."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    m = np.empty((3, 3))
+    m[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    m[0, 1] = 2.0 * (x * y - w * z)
+    m[0, 2] = 2.0 * (x * z + w * y)
+    m[1, 0] = 2.0 * (x * y + w * z)
+    m[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    m[1, 2] = 2.0 * (y * z - w * x)
+    m[2, 0] = 2.0 * (x * z - w * y)
+    m[2, 1] = 2.0 * (y * z + w * x)
+    m[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return m
+
+
+@njit
+def rotate_scalar(w, ex, ey, ez, vx, vy, vz):
+    """R(q) v on scalars (allocation-free, for kernels): v + 2 w (e x v) + 2 e x (e x v)."""
+    tx = 2.0 * (ey * vz - ez * vy)
+    ty = 2.0 * (ez * vx - ex * vz)
+    tz = 2.0 * (ex * vy - ey * vx)
+    return (vx + w * tx + (ey * tz - ez * ty),
+            vy + w * ty + (ez * tx - ex * tz),
+            vz + w * tz + (ex * ty - ey * tx))
+
+
+@njit
+def quat_rotate(q, v):
+    """Body -> world: R(q) v."""
+    a, b, c = rotate_scalar(q[0], q[1], q[2], q[3], v[0], v[1], v[2])
+    return np.array([a, b, c])
+
+
+@njit
+def quat_rotate_inv(q, v):
+    """World -> body: R(q)^T v."""
+    a, b, c = rotate_scalar(q[0], -q[1], -q[2], -q[3], v[0], v[1], v[2])
+    return np.array([a, b, c])
+
+
+@njit
+def quat_from_axis_angle(axis, angle):
+    n = math.sqrt(axis[0] ** 2 + axis[1] ** 2 + axis[2] ** 2)
+    s = math.sin(0.5 * angle) / n
+    return np.array([math.cos(0.5 * angle), axis[0] * s, axis[1] * s, axis[2] * s])
+
+
+def quat_from_matrix(m) -> np.ndarray:
+    """Unit quaternion of a proper rotation matrix (Shepperd 1978, J. Guid. Control 1:223)."""
+    m = np.asarray(m, dtype=float)
+    if abs(np.linalg.det(m) - 1.0) > 1e-9 or not np.allclose(m @ m.T, np.eye(3), atol=1e-9):
+        raise ValueError("m: not a proper rotation matrix (det 1, orthonormal)")
+    tr = np.trace(m)
+    cand = np.array([tr, m[0, 0], m[1, 1], m[2, 2]])
+    k = int(np.argmax(cand))
+    if k == 0:
+        w = 0.5 * math.sqrt(1.0 + tr)
+        q = [w, (m[2, 1] - m[1, 2]) / (4 * w), (m[0, 2] - m[2, 0]) / (4 * w),
+             (m[1, 0] - m[0, 1]) / (4 * w)]
+    elif k == 1:
+        x = 0.5 * math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [(m[2, 1] - m[1, 2]) / (4 * x), x, (m[0, 1] + m[1, 0]) / (4 * x),
+             (m[0, 2] + m[2, 0]) / (4 * x)]
+    elif k == 2:
+        y = 0.5 * math.sqrt(1.0 - m[0, 0] + m[1, 1] - m[2, 2])
+        q = [(m[0, 2] - m[2, 0]) / (4 * y), (m[0, 1] + m[1, 0]) / (4 * y), y,
+             (m[1, 2] + m[2, 1]) / (4 * y)]
+    else:
+        z = 0.5 * math.sqrt(1.0 - m[0, 0] - m[1, 1] + m[2, 2])
+        q = [(m[1, 0] - m[0, 1]) / (4 * z), (m[0, 2] + m[2, 0]) / (4 * z),
+             (m[1, 2] + m[2, 1]) / (4 * z), z]
+    q = np.array(q)
+    return q if q[0] >= 0 else -q
+
+
+@njit
+def _rotate_about_body_axis(q, lb, k, phi):
+    """Piece R_k(phi) of the splitting: q <- q (cos phi/2, sin phi/2 e_k), L_b <- R_k^T L_b."""
+    ch = math.cos(0.5 * phi)
+    sh = math.sin(0.5 * phi)
+    c = ch * ch - sh * sh   # cos phi
+    s = 2.0 * sh * ch       # sin phi
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    if k == 0:
+        q[0] = w * ch - x * sh
+        q[1] = x * ch + w * sh
+        q[2] = y * ch + z * sh
+        q[3] = z * ch - y * sh
+        l1, l2 = lb[1], lb[2]
+        lb[1] = c * l1 + s * l2
+        lb[2] = -s * l1 + c * l2
+    elif k == 1:
+        q[0] = w * ch - y * sh
+        q[1] = x * ch - z * sh
+        q[2] = y * ch + w * sh
+        q[3] = z * ch + x * sh
+        l0, l2 = lb[0], lb[2]
+        lb[0] = c * l0 - s * l2
+        lb[2] = s * l0 + c * l2
+    else:
+        q[0] = w * ch - z * sh
+        q[1] = x * ch + y * sh
+        q[2] = y * ch - x * sh
+        q[3] = z * ch + w * sh
+        l0, l1 = lb[0], lb[1]
+        lb[0] = c * l0 + s * l1
+        lb[1] = -s * l0 + c * l1
+
+
+@njit
+def free_rotor_step(q, lb, inertia, dt):
+    """Free rotation over dt by the symmetric splitting (module docstring); q (4,) and the
+    body angular momentum lb (3,) are updated in place; inertia (3,) principal moments."""
+    h = 0.5 * dt
+    _rotate_about_body_axis(q, lb, 0, h * lb[0] / inertia[0])
+    _rotate_about_body_axis(q, lb, 1, h * lb[1] / inertia[1])
+    _rotate_about_body_axis(q, lb, 2, dt * lb[2] / inertia[2])
+    _rotate_about_body_axis(q, lb, 1, h * lb[1] / inertia[1])
+    _rotate_about_body_axis(q, lb, 0, h * lb[0] / inertia[0])
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    for i in range(4):
+        q[i] /= n
+
+
+@njit
+def rotate_bodies(quat, lw, inertia, dt):
+    """Drift of every body: quat (n, 4), world angular momentum lw (n, 3) and principal
+    moments inertia (n, 3); in place. Kicks (lw += dt/2 torque) are done by the caller."""
+    lb = np.empty(3)
+    for i in range(quat.shape[0]):
+        q = quat[i]
+        lb[0], lb[1], lb[2] = rotate_scalar(q[0], -q[1], -q[2], -q[3],
+                                            lw[i, 0], lw[i, 1], lw[i, 2])
+        free_rotor_step(q, lb, inertia[i], dt)
+        lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(q[0], q[1], q[2], q[3],
+                                                     lb[0], lb[1], lb[2])
+
+
+@njit
+def angular_velocity(quat, lw, inertia, out):
+    """World angular velocity w = R I^-1 R^T L_w of every body into out (n, 3)."""
+    for i in range(quat.shape[0]):
+        w, x, y, z = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
+        a, b, c = rotate_scalar(w, -x, -y, -z, lw[i, 0], lw[i, 1], lw[i, 2])
+        out[i, 0], out[i, 1], out[i, 2] = rotate_scalar(w, x, y, z, a / inertia[i, 0],
+                                                        b / inertia[i, 1], c / inertia[i, 2])
+
+
+@njit
+def sphere_positions(com, quat, owner, offsets, out):
+    """World centres of clump spheres: out[s] = com[owner[s]] + R(q_owner) offsets[s]."""
+    for s in range(owner.shape[0]):
+        b = owner[s]
+        r = rotate_scalar(quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3],
+                          offsets[s, 0], offsets[s, 1], offsets[s, 2])
+        out[s, 0] = com[b, 0] + r[0]
+        out[s, 1] = com[b, 1] + r[1]
+        out[s, 2] = com[b, 2] + r[2]
+
+
+@njit
+def sphere_velocities(com, vel, omega, quat, owner, offsets, out):
+    """World velocities of clump spheres: v_com + w x R(q) offset."""
+    for s in range(owner.shape[0]):
+        b = owner[s]
+        r = rotate_scalar(quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3],
+                          offsets[s, 0], offsets[s, 1], offsets[s, 2])
+        out[s, 0] = vel[b, 0] + omega[b, 1] * r[2] - omega[b, 2] * r[1]
+        out[s, 1] = vel[b, 1] + omega[b, 2] * r[0] - omega[b, 0] * r[2]
+        out[s, 2] = vel[b, 2] + omega[b, 0] * r[1] - omega[b, 1] * r[0]
+
+
+@njit
+def gather_wrench(com, quat, owner, offsets, f_sphere, t_sphere, force, torque):
+    """Sum sphere forces/torques onto their clumps: F = sum f, T = sum (t + R(q) off x f);
+    force/torque (n, 3) are overwritten."""
+    force[:] = 0.0
+    torque[:] = 0.0
+    for s in range(owner.shape[0]):
+        b = owner[s]
+        r = rotate_scalar(quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3],
+                          offsets[s, 0], offsets[s, 1], offsets[s, 2])
+        fx, fy, fz = f_sphere[s, 0], f_sphere[s, 1], f_sphere[s, 2]
+        force[b, 0] += fx
+        force[b, 1] += fy
+        force[b, 2] += fz
+        torque[b, 0] += t_sphere[s, 0] + r[1] * fz - r[2] * fy
+        torque[b, 1] += t_sphere[s, 1] + r[2] * fx - r[0] * fz
+        torque[b, 2] += t_sphere[s, 2] + r[0] * fy - r[1] * fx
+
+
+def rotational_energy(quat, lw, inertia) -> np.ndarray:
+    """Kinetic energy of rotation sum_k L_b,k^2 / (2 I_k) of every body."""
+    out = np.empty(quat.shape[0])
+    for i in range(quat.shape[0]):
+        b = quat_rotate_inv(quat[i], lw[i])
+        out[i] = 0.5 * np.sum(b * b / inertia[i])
+    return out

@@ -1,0 +1,332 @@
+"""The chips stage API: `solve`, `resume`, `Result`, `ToolMotion` (docs/architecture.md)."""
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _jit, checkpoint
+from .engine import Simulation, Watchdog
+from .materials import pair_table
+from .output import FrameWriter, write_series_csv, write_frame_vtu
+from .params import Params
+from .scenes import box_settle as scene_box
+from .timestep import check_dt, time_step_limits
+
+
+@dataclass(frozen=True)
+class ToolMotion:
+    """Tool kinematics: rotation at speed_rpm and axial motion z_tool(t), either the sinusoid
+    amplitude sin(2 pi f t) or the sampled history (t_s, z_m), linearly interpolated."""
+
+    amplitude_m: float
+    frequency_hz: float
+    speed_rpm: float
+    t_s: np.ndarray | None = None
+    z_m: np.ndarray | None = None
+
+    def __post_init__(self):
+        if (self.t_s is None) != (self.z_m is None):
+            raise ValueError("t_s / z_m: give both or neither")
+        if self.t_s is not None:
+            t = np.asarray(self.t_s, float)
+            if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
+                raise ValueError("t_s: allowed: strictly increasing, >= 2 samples")
+            if np.shape(self.z_m) != t.shape:
+                raise ValueError(f"z_m shape = {np.shape(self.z_m)}: allowed: {t.shape}")
+
+    @property
+    def omega_rad_s(self) -> float:
+        return self.speed_rpm * 2.0 * np.pi / 60.0
+
+    def z(self, t: float) -> float:
+        if self.t_s is not None:
+            return float(np.interp(t, self.t_s, self.z_m))
+        return self.amplitude_m * np.sin(2.0 * np.pi * self.frequency_hz * t)
+
+    def dz_dt(self, t: float) -> float:
+        if self.t_s is not None:
+            ts = np.asarray(self.t_s)
+            k = int(np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.size - 2))
+            return float((self.z_m[k + 1] - self.z_m[k]) / (ts[k + 1] - ts[k]))
+        w = 2.0 * np.pi * self.frequency_hz
+        return self.amplitude_m * w * np.cos(w * t)
+
+    def phi(self, t: float) -> float:
+        return self.omega_rad_s * t
+
+
+@dataclass(frozen=True)
+class Result:
+    """Final particle state (input order), time series and the summary."""
+
+    scene: str
+    x_m: np.ndarray
+    v_m_s: np.ndarray
+    w_rad_s: np.ndarray
+    radius_m: np.ndarray
+    series_t_s: np.ndarray
+    series_ke_j: np.ndarray
+    series_zmax_m: np.ndarray
+    summary_json: str
+    warnings: tuple = ()
+
+    def summary(self) -> dict:
+        s = json.loads(self.summary_json)
+        s["warnings"] = list(self.warnings)
+        return s
+
+    def to_npz(self, path) -> Path:
+        path = Path(path)
+        tmp = path.with_name(path.name + ".tmp.npz")
+        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        d["warnings"] = np.array(list(self.warnings), dtype=str)
+        np.savez(tmp, **d)
+        os.replace(tmp, path)
+        return path
+
+    @classmethod
+    def from_npz(cls, path) -> "Result":
+        with np.load(Path(path), allow_pickle=False) as z:
+            kw = {f.name: z[f.name] for f in dataclasses.fields(cls)}
+        kw["scene"] = str(kw["scene"])
+        kw["summary_json"] = str(kw["summary_json"])
+        kw["warnings"] = tuple(str(w) for w in kw["warnings"])
+        return cls(**kw)
+
+    def export(self, folder) -> list[Path]:
+        folder = Path(folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        out = [write_series_csv(folder / "chips_series.csv",
+                                {"t_s": self.series_t_s, "kinetic_energy_j": self.series_ke_j,
+                                 "zmax_m": self.series_zmax_m})]
+        out.append(write_frame_vtu(folder / "chips_final.vtu", self.x_m, self.radius_m,
+                                   self.v_m_s, self.w_rad_s, np.zeros_like(self.x_m),
+                                   np.arange(self.radius_m.size)))
+        return out
+
+
+# ---------------------------------------------------------------- params <-> dict
+def params_to_dict(p) -> dict:
+    return dataclasses.asdict(p)
+
+
+def params_from_dict(cls, d: dict):
+    kw = {}
+    default = cls()
+    for f in dataclasses.fields(cls):
+        if f.name not in d:
+            continue
+        cur = getattr(default, f.name)
+        if dataclasses.is_dataclass(cur):
+            kw[f.name] = params_from_dict(type(cur), d[f.name])
+        else:
+            kw[f.name] = d[f.name]
+    return cls(**kw)
+
+
+# ---------------------------------------------------------------- runner
+class _Series:
+    """Observer sampling t, kinetic energy and zmax every `interval` steps."""
+
+    def __init__(self, interval, t=(), ke=(), zmax=()):
+        self.interval = interval
+        self.t, self.ke, self.zmax = list(t), list(ke), list(zmax)
+
+    def __call__(self, sim):
+        et, er = sim.kinetic_energy()
+        self.t.append(sim.time)
+        self.ke.append(et + er)
+        self.zmax.append(float(sim.x[:, 2].max()))
+
+
+class _Checkpointer:
+    def __init__(self, runner, interval):
+        self.runner = runner
+        self.interval = interval
+
+    def __call__(self, sim):
+        self.runner.write_checkpoint()
+
+
+class _Runner:
+    """Runs a scene's phases with observers; owns checkpoint/resume of the whole run."""
+
+    def __init__(self, params: Params, sim: Simulation, phases, limits, warnings, rng_state,
+                 series=None, phase=0, done_in_phase=0, phase_wall=None, frames=None):
+        self.params = params
+        self.sim = sim
+        self.phases = phases
+        self.limits = limits
+        self.warnings = list(warnings)
+        self.rng_state = rng_state
+        self.series = series or _Series(params.series_interval)
+        self.phase = phase
+        self.done_in_phase = done_in_phase
+        self.phase_wall = dict(phase_wall or {})
+        self.out = Path(params.output_dir) if params.output_dir else None
+        self.frames = None
+        if self.out is not None and params.frame_interval > 0:
+            self.frames = FrameWriter(self.out / "frames", params.frame_interval)
+            if frames:
+                self.frames.frames = [tuple(fr) for fr in frames]
+
+    def checkpoint_path(self) -> Path:
+        return self.out / "chips_checkpoint.npz"
+
+    def write_checkpoint(self):
+        if self.out is None:
+            return None
+        self.out.mkdir(parents=True, exist_ok=True)
+        meta = {"params": params_to_dict(self.params), "phase": self.phase,
+                "done_in_phase": self.done_in_phase + self._chunk_done(),
+                "phase_wall": self.phase_wall, "limits": self.limits,
+                "warnings": self.warnings, "rng_state": self.rng_state,
+                "frames": self.frames.frames if self.frames else [],
+                "arrays": {"series_t": np.array(self.series.t),
+                           "series_ke": np.array(self.series.ke),
+                           "series_zmax": np.array(self.series.zmax)}}
+        return checkpoint.save(self.checkpoint_path(), self.sim.state(), meta)
+
+    def _chunk_done(self):
+        return self.sim.step_count - self._chunk_start
+
+    _chunk_start = 0
+
+    def run(self, progress=None):
+        sim = self.sim
+        total = sum(n for _, n in self.phases)
+        obs = [self.series]
+        if self.frames is not None:
+            obs.append(self.frames)
+        if self.out is not None and self.params.checkpoint_interval > 0:
+            obs.append(_Checkpointer(self, self.params.checkpoint_interval))
+        while self.phase < len(self.phases):
+            name, n = self.phases[self.phase]
+            todo = n - self.done_in_phase
+            before = sum(m for _, m in self.phases[:self.phase]) + self.done_in_phase
+
+            def prog(frac, msg, _b=before, _t=todo):
+                if progress is not None:
+                    progress((_b + frac * _t) / max(total, 1), f"{name}: {msg}")
+
+            self._chunk_start = sim.step_count
+            wall = sim.run(todo, observers=obs, progress=prog if progress else None, label=name)
+            w0, s0, c0 = self.phase_wall.get(name, (0.0, 0, 0.0))
+            self.phase_wall[name] = (w0 + wall, s0 + todo, c0 + sim.last_run_cpu_s)
+            self.phase += 1
+            self.done_in_phase = 0
+            self._chunk_start = sim.step_count
+        return self.result()
+
+    def result(self) -> Result:
+        sim = self.sim
+        p = self.params
+        et, er = sim.kinetic_energy()
+        x = sim.by_id("x")
+        rates = {}
+        for name, (wall, steps, cpu) in self.phase_wall.items():
+            rates[f"particle_steps_per_s_{name}"] = sim.n * steps / wall if wall > 0 else 0.0
+            rates[f"particle_steps_per_cpu_s_{name}"] = sim.n * steps / cpu if cpu > 0 else 0.0
+        steps = sum(s for _, s, _ in self.phase_wall.values())
+        summary = {
+            "scene": p.scene, "method": f"DEM hertz/history/{p.contact.rolling}",
+            "fidelity": "spheres", "n_particles": sim.n, "steps": int(sim.step_count),
+            "dt_s": sim.dt, "rayleigh_dt_s": self.limits["rayleigh_dt_s"],
+            "hertz_dt_s": self.limits["hertz_dt_s"], "limit_dt_s": self.limits["limit_dt_s"],
+            "simulated_time_s": sim.time,
+            "particle_steps_per_s": rates.get("particle_steps_per_s_dense",
+                                              next(iter(rates.values()), 0.0)),
+            **rates,
+            "bed_height_m": float(x[:, 2].max()),
+            "mean_height_m": float(x[:, 2].mean()),
+            "height_p95_m": float(np.percentile(x[:, 2], 95)),
+            "kinetic_energy_j": et + er, "kinetic_energy_rot_j": er,
+            "contacts": sim.contacts(), "neighbour_rebuilds": sim.rebuilds,
+            "memory_bytes_per_particle": sim.memory_bytes() / sim.n,
+            "threads": sim.threads, "threading_layer": _jit.threading_layer(),
+            "wall_s": float(sum(w for w, _, _ in self.phase_wall.values())),
+        }
+        if steps == 0:
+            summary["wall_s"] = 0.0
+        return Result(scene=p.scene, x_m=x, v_m_s=sim.by_id("v"), w_rad_s=sim.by_id("w"),
+                      radius_m=sim.by_id("r"), series_t_s=np.array(self.series.t),
+                      series_ke_j=np.array(self.series.ke),
+                      series_zmax_m=np.array(self.series.zmax),
+                      summary_json=json.dumps(summary), warnings=tuple(self.warnings))
+
+
+def _build_box_settle(params: Params):
+    b = params.box_settle
+    x, rng = scene_box.lattice(b, params.seed)
+    L, planes = scene_box.box(b)
+    n = x.shape[0]
+    r = np.full(n, b.radius)
+    mats = [b.material]
+    tab = pair_table(mats, {(0, 0): b.interaction})
+    mass = mats[0].density * 4.0 / 3.0 * np.pi * r ** 3
+    limits = time_step_limits(r, mass, np.zeros(n, int), mats, tab, [0],
+                              params.impact_velocity, params.hertz_steps_per_contact)
+    from .timestep import rayleigh_time
+    dt = params.dt_fraction * rayleigh_time(b.radius, mats[0].density, mats[0].shear_modulus,
+                                            mats[0].poisson_ratio)
+    warnings = check_dt(dt, limits, params.unsafe_dt)
+    wd = Watchdog(params.watchdog_interval, params.watchdog_factor,
+                  energy_scale=float(mass.sum() * max(b.gravity, 1e-3) * L[2]))
+    sim = Simulation(x, r, np.zeros(n, int), mats, tab, planes=planes,
+                     gravity=(0.0, 0.0, -b.gravity), dt=dt, skin=params.skin,
+                     rolling=params.contact.rolling, threads=params.threads,
+                     domain=(np.zeros(3), L), overlap_tolerance=params.overlap_tolerance,
+                     watchdog=wd)
+    phases = [("settle", b.n_settle), ("dense", b.n_dense)]
+    return sim, phases, limits, warnings, rng.bit_generator.state
+
+
+def solve(params: Params, *, progress=None, motion: ToolMotion | None = None) -> Result:
+    """Run the configured scene. `motion` (tool kinematics) is used by the auger scenes."""
+    if not isinstance(params, Params):
+        raise TypeError("params must be chips.Params")
+    if params.scene == "box_settle":
+        sim, phases, limits, warnings, rng_state = _build_box_settle(params)
+    else:  # pragma: no cover - guarded by Params choices
+        raise ValueError(f"scene = {params.scene!r}: not implemented")
+    runner = _Runner(params, sim, phases, limits, warnings, rng_state)
+    return runner.run(progress)
+
+
+def resume(checkpoint_path, *, progress=None, threads: int | None = None,
+           output_dir: str | None = None) -> Result:
+    """Continue a run from its checkpoint to the end of its last phase. With the same thread
+    count the continuation is bit-identical to the uninterrupted run."""
+    st, meta = checkpoint.load(checkpoint_path)
+    pd = meta["params"]
+    if output_dir is not None:
+        pd["output_dir"] = output_dir
+    if threads is not None:
+        pd["threads"] = threads
+    params = params_from_dict(Params, pd)
+    if params.scene == "box_settle":
+        mats = [params.box_settle.material]
+    else:  # pragma: no cover
+        raise ValueError(f"scene = {params.scene!r}: not implemented")
+    sim = Simulation.from_state(st, mats, threads=threads)
+    if params.scene == "box_settle":
+        phases = [("settle", params.box_settle.n_settle), ("dense", params.box_settle.n_dense)]
+    arr = meta["arrays"]
+    series = _Series(params.series_interval, arr["series_t"].tolist(), arr["series_ke"].tolist(),
+                     arr["series_zmax"].tolist())
+    runner = _Runner(params, sim, phases, meta["limits"], meta["warnings"], meta["rng_state"],
+                     series=series, phase=int(meta["phase"]),
+                     done_in_phase=int(meta["done_in_phase"]),
+                     phase_wall={k: (float(v[0]), int(v[1]), float(v[2]))
+                                 for k, v in meta["phase_wall"].items()},
+                     frames=meta["frames"])
+    # a checkpoint taken exactly at a phase end continues with the next phase
+    while runner.phase < len(phases) and runner.done_in_phase >= phases[runner.phase][1]:
+        runner.done_in_phase -= phases[runner.phase][1]
+        runner.phase += 1
+    return runner.run(progress)

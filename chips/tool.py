@@ -1,0 +1,57 @@
+"""The moving auger as an engine wall: geometry (chips.auger), kinematics (ToolMotion), material.
+
+The engine calls `rebuild(sim, perm)` at each neighbour rebuild, `advance(t)` before the force
+computation of a step and `add_forces(sim)` after the static walls."""
+from __future__ import annotations
+
+import numpy as np
+
+from . import auger as A
+from .kernels import auger_walls as ka
+from .kernels.contact import N_HIST
+
+
+class AugerWall:
+    def __init__(self, geom: A.AugerGeometry, motion, material: int):
+        self.geom = geom
+        self.g = A.pack_auger(geom)
+        self.motion = motion
+        self.material = int(material)
+        self.cand = np.zeros(0, dtype=np.int64)
+        self.ahist = np.zeros((0, N_HIST))
+        self.scratch = np.zeros((0, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        if motion.t_s is not None:
+            zmin = float(np.min(motion.z_m))
+        else:
+            zmin = -abs(motion.amplitude_m)
+        self.zlow = geom.z_bottom - geom.tip_length + zmin
+        self.advance(0.0)
+
+    def advance(self, t: float):
+        m = self.motion
+        self.phi = m.phi(t)
+        self.ztool = m.z(t)
+        self.zdot = m.dz_dt(t)
+        self.omega = m.omega_rad_s
+
+    def rebuild(self, sim, perm):
+        flags = np.zeros(sim.n, dtype=np.int8)
+        ka.auger_candidates(sim.x, sim.r, sim.skin, self.g[A.G_RO], self.zlow, flags)
+        cand = np.flatnonzero(flags).astype(np.int64)
+        ahist = np.zeros((cand.size * ka.N_COMP, N_HIST))
+        if self.cand.size and perm is not None:
+            old_slot = np.full(sim.n, -1, dtype=np.int64)
+            old_slot[self.cand] = np.arange(self.cand.size)
+            ka.remap_auger_history(cand, ahist, old_slot, perm.astype(np.int64), self.ahist)
+        self.cand, self.ahist = cand, ahist
+        self.scratch = np.zeros((cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+
+    def add_forces(self, sim):
+        if self.cand.size == 0:
+            return
+        ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
+                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
+                        self.material, sim.ptab, sim._rolling_code, sim.dt, sim.f, sim.t)
+
+    def memory_bytes(self) -> int:
+        return self.cand.nbytes + self.ahist.nbytes + self.scratch.nbytes

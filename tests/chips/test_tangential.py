@@ -1,0 +1,71 @@
+"""Tangential and rolling laws against rigid-body closed forms."""
+import math
+
+import numpy as np
+import pytest
+
+from chips.materials import effective_youngs_modulus
+
+from chips_helpers import MAT, R, make_sim, plane
+
+G = 9.81
+
+
+def _rest_height(g_normal, radius=R):
+    """Centre height of a sphere resting on a plane: Hertz m g = 4/3 E* sqrt(R) delta^1.5."""
+    m = MAT.density * 4 / 3 * math.pi * radius ** 3
+    es = effective_youngs_modulus(MAT, MAT)
+    delta = (m * g_normal / (4 / 3 * es * math.sqrt(radius))) ** (2 / 3)
+    return radius - delta
+
+
+def test_sliding_sphere_decelerates_at_mu_g():
+    """A sphere launched without spin slides with dv/dt = -mu g until rolling sets in at
+    t = 2 v0 / (7 mu g); then v = 5/7 v0 (rolling without slip)."""
+    mu, v0 = 0.3, 0.1
+    sim = make_sim([[0, 0, _rest_height(G)]], e=0.5, mu=mu, dt=2e-6, v=[[v0, 0, 0]],
+                   planes=[plane((0, 0, 0), (0, 0, 1))], gravity=(0, 0, -G))
+    t_roll = 2 * v0 / (7 * mu * G)
+    ts, vs = [], []
+    while sim.time < 0.8 * t_roll:
+        sim.step()
+        if sim.time > 0.1 * t_roll:
+            ts.append(sim.time)
+            vs.append(sim.v[0, 0])
+    a = np.polyfit(ts, vs, 1)[0]
+    assert abs(a + mu * G) <= 0.01 * mu * G
+    sim.run(int(1.0 * t_roll / sim.dt))
+    assert abs(sim.v[0, 0] - 5 / 7 * v0) <= 0.01 * 5 / 7 * v0
+    assert abs(sim.w[0, 1] * R - sim.v[0, 0]) <= 1e-3 * v0
+
+
+def test_rolling_on_incline_without_slip():
+    """On an incline below the friction limit (tan theta < 7/2 mu) a sphere rolls without
+    slip: a = 5/7 g sin theta and v = w R."""
+    th = math.radians(20.0)
+    g = (G * math.sin(th), 0.0, -G * math.cos(th))
+    sim = make_sim([[0, 0, _rest_height(G * math.cos(th))]], e=0.5, mu=0.5, dt=2e-6,
+                   planes=[plane((0, 0, 0), (0, 0, 1))], gravity=g)
+    ts, xs = [], []
+    for _ in range(100):
+        sim.run(100)
+        ts.append(sim.time)
+        xs.append(sim.x[0, 0])
+    a = 2 * np.polyfit(ts, xs, 2)[0]
+    a_exact = 5 / 7 * G * math.sin(th)
+    assert abs(a - a_exact) <= 0.01 * a_exact
+    assert abs(sim.w[0, 1] * R - sim.v[0, 0]) <= 1e-3 * abs(sim.v[0, 0])
+
+
+@pytest.mark.parametrize("rolling, tol", [("cdt", 0.01), ("epsd2", 0.02)])
+def test_rolling_friction_stop_distance(rolling, tol):
+    """A sphere rolling at v0 under a rolling-resistance torque mu_r F_n R decelerates at
+    5/7 mu_r g and stops after s = 7 v0^2 / (10 mu_r g)."""
+    mur, v0 = 0.1, 0.04
+    sim = make_sim([[0, 0, _rest_height(G)]], e=0.5, mu=0.5, mur=mur, rolling=rolling,
+                   dt=2e-6, v=[[v0, 0, 0]], w=[[0, v0 / R, 0]],
+                   planes=[plane((0, 0, 0), (0, 0, 1))], gravity=(0, 0, -G))
+    s_exact = 7 * v0 ** 2 / (10 * mur * G)
+    while sim.v[0, 0] > 0 and sim.time < 0.2:
+        sim.step()
+    assert abs(sim.x[0, 0] - s_exact) <= tol * s_exact
