@@ -37,7 +37,7 @@ if not DECK.exists():
 def run_ours(nx, ny, nz, settle, dense, threads, rolling):
     import chips
     from chips.params import BoxSettle, Contact
-    p = chips.Params(threads=threads, contact=Contact(rolling=rolling),
+    p = chips.Params(scene="box_settle", threads=threads, contact=Contact(rolling=rolling),
                      box_settle=BoxSettle(nx=nx, ny=ny, nz=nz, n_settle=settle, n_dense=dense))
     s = chips.solve(p).summary()
     return {"settle": s.get("particle_steps_per_s_settle", float("nan")),

@@ -8,8 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .materials import Interaction, Material
+from .scenes.repose import Repose
+from .scenes.transport import Auger, Transport
 
-SCENES = ["box_settle"]
+SCENES = ["box_settle", "transport", "repose"]
 ROLLING = ["epsd2", "cdt", "off"]
 
 
@@ -95,14 +97,23 @@ class BoxSettle:
 class Tool:
     """Tool kinematics for the auger scenes when not coupled (see `chips.ToolMotion`)."""
 
-    source: str = field(default="prescribed", metadata={
+    source: str = field(default="coupled", metadata={
         "choices": ["prescribed", "coupled"],
-        "doc": "prescribed: use the values below; coupled: the pipeline passes `motion`"})
+        "doc": "coupled: the pipeline passes the impact stage's tool motion and the rotary "
+               "stage's speed (`motion`; stand-alone runs fall back to the values below); "
+               "prescribed: use the values below"})
+    motion_shape: str = field(default="sinusoid", metadata={
+        "choices": ["sinusoid", "history"],
+        "doc": "coupled axial motion: the equivalent sinusoid (amplitude, frequency) of the "
+               "impact stage, or its sampled z_tool(t) history (repeated periodically when "
+               "shorter than t_end)"})
     amplitude: float = _f(0.3e-3, "m", "axial vibration amplitude", "DESIGN.md s6",
                           ge=0.0, le=0.01)
     frequency: float = _f(50.0, "Hz", "axial vibration frequency", "DESIGN.md s6",
                           ge=0.0, le=1e5)
-    speed_rpm: float = _f(120.0, "r/min", "rotation speed", "DESIGN.md s6", ge=-1e5, le=1e5)
+    speed_rpm: float = _f(120.0, "r/min", "rotation speed in the drilling sense (> 0 lifts "
+                          "chips for the flight's handedness; < 0 turns backwards)",
+                          "DESIGN.md s6", ge=-1e5, le=1e5)
 
     def __post_init__(self):
         _check_bounds(self)
@@ -112,7 +123,7 @@ class Tool:
 class Params:
     """Config section `chips`."""
 
-    scene: str = field(default="box_settle", metadata={"choices": SCENES, "doc": "scene to run"})
+    scene: str = field(default="transport", metadata={"choices": SCENES, "doc": "scene to run"})
     contact: Contact = _sec(Contact, "contact law")
     dt_fraction: float = _f(0.2, "1", "time step as a fraction of the Rayleigh time of the "
                                       "smallest particle", "DESIGN.md s6", gt=0.0, le=100.0)
@@ -152,6 +163,11 @@ class Params:
                                   "chip-borehole (rock = chip material) pair (DESIGN.md s6)")
     tool: Tool = _sec(Tool, "tool kinematics (prescribed values)")
     box_settle: BoxSettle = _sec(BoxSettle, "scene box_settle (LIGGGHTS peer)")
+    gravity: float = _f(1.63, "m/s^2", "gravity along -z (transport scene; lunar)",
+                        "DESIGN.md s6", ge=0.0, le=100.0)
+    auger: Auger = _sec(Auger, "the reference auger (transport scene)")
+    transport: Transport = _sec(Transport, "scene transport (auger in its borehole, K_re)")
+    repose: Repose = _sec(Repose, "scene repose (heap, angle of repose, calibration)")
 
     def __post_init__(self):
         _check_bounds(self)
@@ -159,6 +175,13 @@ class Params:
 
 PRESETS = {
     "fast": {"box_settle.nx": 20, "box_settle.ny": 16, "box_settle.nz": 8,
-             "box_settle.n_settle": 10000, "box_settle.n_dense": 5000},
-    "paper": {},
+             "box_settle.n_settle": 10000, "box_settle.n_dense": 5000,
+             # transport: spheres 0.4-0.8 mm (~100 chips, dt 2.3 us), 0.5 s simulated
+             "transport.d_min": 0.4e-3, "transport.d_max": 0.8e-3, "transport.t_end": 0.5,
+             "transport.sample_dt": 5e-3,
+             "repose.n_chips": 400, "repose.tube_radius": 1.5e-3},
+    # transport: rigid three-sphere clumps, d 0.25-1 mm (the full 4 mm bed), 3 s simulated
+    # (docs/chips_transport.md, Performance: wall time on one core)
+    "paper": {"transport.fidelity": "clumps", "transport.d_min": 0.25e-3,
+              "transport.d_max": 1.0e-3, "transport.t_end": 3.0, "transport.sample_dt": 2e-3},
 }

@@ -4,7 +4,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +74,16 @@ class Result:
     series_zmax_m: np.ndarray
     summary_json: str
     warnings: tuple = ()
+    # transport scene (empty for the other scenes)
+    k_re: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    load_torque_nm: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    axial_force_n: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    traj_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    tracked: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    parked: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    chips_in_domain: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    broken_bonds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    geometry_json: str = "{}"
 
     def summary(self) -> dict:
         s = json.loads(self.summary_json)
@@ -92,15 +102,24 @@ class Result:
     @classmethod
     def from_npz(cls, path) -> "Result":
         with np.load(Path(path), allow_pickle=False) as z:
-            kw = {f.name: z[f.name] for f in dataclasses.fields(cls)}
+            kw = {f.name: z[f.name] for f in dataclasses.fields(cls) if f.name in z.files}
         kw["scene"] = str(kw["scene"])
         kw["summary_json"] = str(kw["summary_json"])
+        if "geometry_json" in kw:
+            kw["geometry_json"] = str(kw["geometry_json"])
         kw["warnings"] = tuple(str(w) for w in kw["warnings"])
         return cls(**kw)
 
     def export(self, folder) -> list[Path]:
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
+        if self.scene == "transport":
+            from .transport_stage import export_transport
+            return export_transport(self, folder)
+        if self.scene == "repose":
+            return [write_frame_vtu(folder / "chips_heap.vtu", self.x_m, self.radius_m,
+                                    self.v_m_s, self.w_rad_s, np.zeros_like(self.x_m),
+                                    np.arange(self.radius_m.size))]
         out = [write_series_csv(folder / "chips_series.csv",
                                 {"t_s": self.series_t_s, "kinetic_energy_j": self.series_ke_j,
                                  "zmax_m": self.series_zmax_m})]
@@ -290,6 +309,12 @@ def solve(params: Params, *, progress=None, motion: ToolMotion | None = None) ->
     """Run the configured scene. `motion` (tool kinematics) is used by the auger scenes."""
     if not isinstance(params, Params):
         raise TypeError("params must be chips.Params")
+    if params.scene == "transport":
+        from .transport_stage import solve_transport
+        return Result(**solve_transport(params, motion, ToolMotion, progress))
+    if params.scene == "repose":
+        from .transport_stage import solve_repose
+        return Result(**solve_repose(params, progress))
     if params.scene == "box_settle":
         sim, phases, limits, warnings, rng_state = _build_box_settle(params)
     else:  # pragma: no cover - guarded by Params choices

@@ -37,3 +37,5 @@ def transducer_stability(quick: bool = False) -> list[dict]:
 
 
 register("transducer", __name__, "transducer_sweep", "transducer_stability")
+
+register("chips", "chips.tradeoff", "sweep", "stability")

@@ -17,7 +17,8 @@ TINY = BoxSettle(nx=6, ny=5, nz=4, n_settle=400, n_dense=200)
 
 
 def tiny(**kw):
-    return chips.Params(box_settle=kw.pop("box_settle", TINY), **kw)
+    return chips.Params(scene=kw.pop("scene", "box_settle"),
+                        box_settle=kw.pop("box_settle", TINY), **kw)
 
 
 def test_rayleigh_time_closed_form_and_min_over_particles():
@@ -85,7 +86,7 @@ def test_one_and_two_threads_same_physics():
 
 
 def test_memory_per_particle_reported():
-    s = chips.solve(chips.Params(box_settle=BoxSettle(nx=20, ny=16, nz=8, n_settle=200,
+    s = chips.solve(chips.Params(scene="box_settle", box_settle=BoxSettle(nx=20, ny=16, nz=8, n_settle=200,
                                                       n_dense=0))).summary()
     # at least positions, velocities, spins, forces, torques (15 float64); at most 1 KiB
     assert 15 * 8 <= s["memory_bytes_per_particle"] <= 1024

@@ -1,0 +1,198 @@
+"""Rigid three-sphere clumps inside the DEM engine: `ClumpSimulation` (a `chips.Simulation`).
+
+The spheres of the clumps are the engine's particles for contact detection and forces (pair
+list, walls, the auger - unchanged kernels); the bodies are integrated as rigid bodies:
+
+    1. kick    v_b += dt/2 (F_b / M_b + g),  L_b += dt/2 T_b       (world frame)
+    2. drift   x_b += dt v_b;  q_b, L_b by the NO_SQUISH splitting (`chips.rigid.rotate_bodies`,
+               Dullweber, Leimkuhler & McLachlan 1997; Miller et al. 2002)
+    3. spheres x_s = x_b + R(q_b) d_s, v_s = v_b + w_b x R(q_b) d_s, w_s = w_b
+               (`rigid.sphere_positions` / `sphere_velocities`); neighbour rebuild when a
+               sphere moved more than skin/2
+    4. forces  on the spheres (engine kernels), gathered onto the bodies:
+               F_b = sum f_s, T_b = sum (t_s + R d_s x f_s) (`rigid.gather_wrench`)
+    5. kick    as 1, with the new wrench
+
+Mass and principal inertia of a body come from the union volume of its spheres
+(`chips.clumps`, exact inclusion-exclusion), not from the sum of the spheres. Spheres of one
+clump never interact: their pairs are removed from the pair list at every rebuild. In the
+contact law (Tsuji dashpot) each sphere carries its share of the body's mass (body mass x its
+volume fraction of the spheres). The body mass itself was tried first (as LIGGGHTS
+`multisphere` does) and blew up the paper run after 0.23 s (watchdog: kinetic energy x130 in
+100 steps): the effective mass of a contact on a rotating body is below M, so a dashpot sized
+for M over-damps past the explicit stability limit.
+
+Bodies can be frozen (`frozen[b] = True`): not integrated (the transport scene parks chips that
+left the domain this way). Checkpoint/resume is not supported for clumps.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import rigid as RG
+from ._jit import njit
+from .engine import Simulation
+
+
+@njit
+def _kick(vel, lw, force, torque, inv_mass, g0, g1, g2, h, frozen):
+    for b in range(vel.shape[0]):
+        if frozen[b]:
+            continue
+        vel[b, 0] += h * (force[b, 0] * inv_mass[b] + g0)
+        vel[b, 1] += h * (force[b, 1] * inv_mass[b] + g1)
+        vel[b, 2] += h * (force[b, 2] * inv_mass[b] + g2)
+        lw[b, 0] += h * torque[b, 0]
+        lw[b, 1] += h * torque[b, 1]
+        lw[b, 2] += h * torque[b, 2]
+
+
+@njit
+def _drift(com, vel, dt, frozen):
+    for b in range(com.shape[0]):
+        if frozen[b]:
+            continue
+        com[b, 0] += dt * vel[b, 0]
+        com[b, 1] += dt * vel[b, 1]
+        com[b, 2] += dt * vel[b, 2]
+
+
+@njit
+def _max_disp2(x, x0):
+    best = 0.0
+    for i in range(x.shape[0]):
+        d = (x[i, 0] - x0[i, 0]) ** 2 + (x[i, 1] - x0[i, 1]) ** 2 + (x[i, 2] - x0[i, 2]) ** 2
+        if d > best:
+            best = d
+    return best
+
+
+@njit
+def _keep_inter_body(rowptr, nbr, own, keep):
+    """keep[k] = partner of entry k belongs to another body; returns the kept count per row."""
+    n = rowptr.shape[0] - 1
+    counts = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            ok = own[i] != own[nbr[k]]
+            keep[k] = ok
+            if ok:
+                counts[i] += 1
+    return counts
+
+
+class ClumpSimulation(Simulation):
+    """Rigid clumps of spheres (module docstring).
+
+    com (nb, 3), quat (nb, 4) (w, x, y, z; body -> world), body_mass (nb,), body_inertia
+    (nb, 3) principal moments, owner (ns,) body of each sphere, offsets (ns, 3) sphere centres in
+    the body (principal) frame, radius (ns,), material (ns,); other keywords as Simulation
+    (without x, r, v, w)."""
+
+    def __init__(self, com, quat, body_mass, body_inertia, owner, offsets, radius, material,
+                 materials, ptab, *, vel=None, lw=None, **kw):
+        self.nb = int(np.asarray(com).shape[0])
+        self.com = np.array(com, dtype=np.float64).reshape(self.nb, 3)
+        q = np.array(quat, dtype=np.float64).reshape(self.nb, 4)
+        self.quat = q / np.linalg.norm(q, axis=1)[:, None]
+        self.bmass = np.asarray(body_mass, dtype=np.float64).reshape(self.nb)
+        self.binv = 1.0 / self.bmass
+        self.binertia = np.asarray(body_inertia, dtype=np.float64).reshape(self.nb, 3)
+        self.vel = np.zeros((self.nb, 3)) if vel is None else np.array(vel, float).reshape(-1, 3)
+        self.lw = np.zeros((self.nb, 3)) if lw is None else np.array(lw, float).reshape(-1, 3)
+        self.frozen = np.zeros(self.nb, dtype=np.bool_)
+        self.owner_id = np.ascontiguousarray(owner, dtype=np.int64)
+        self.offsets_id = np.ascontiguousarray(offsets, dtype=np.float64).reshape(-1, 3)
+        ns = self.owner_id.size
+        if self.owner_id.min() < 0 or self.owner_id.max() >= self.nb:
+            raise ValueError(f"owner: allowed: body indices 0..{self.nb - 1}")
+        bad = ~(np.isfinite(self.bmass) & (self.bmass > 0))
+        if bad.any():
+            raise ValueError(f"body_mass[{np.flatnonzero(bad)[0]}]: allowed: finite, > 0")
+        self.omega = np.zeros((self.nb, 3))
+        RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
+        x = np.empty((ns, 3))
+        RG.sphere_positions(self.com, self.quat, self.owner_id, self.offsets_id, x)
+        v = np.empty((ns, 3))
+        RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self.owner_id,
+                             self.offsets_id, v)
+        self.bforce = np.zeros((self.nb, 3))
+        self.btorque = np.zeros((self.nb, 3))
+        self._own = self.owner_id
+        self._off = self.offsets_id
+        super().__init__(x, radius, material, materials, ptab, v=v, w=self.omega[self.owner_id],
+                         **kw)
+        # contact effective mass: each sphere's share of its body's mass, by sphere volume
+        # (module docstring)
+        r3 = np.asarray(radius, dtype=np.float64) ** 3
+        tot = np.zeros(self.nb)
+        np.add.at(tot, self.owner_id, r3)
+        share_id = self.bmass[self.owner_id] * r3 / tot[self.owner_id]
+        self.m = share_id[self.ids].copy()
+        self.inv_m = 1.0 / self.m
+        self.compute_forces()
+        self._gather()
+
+    # ---------------------------------------------------------------- lists
+    def rebuild(self, carry_history=True):
+        super().rebuild(carry_history)
+        own = self.owner_id[self.ids]
+        keep = np.empty(self.nbr.size, dtype=np.bool_)
+        counts = _keep_inter_body(self.rowptr, self.nbr, own, keep)
+        rowptr = np.zeros(self.n + 1, dtype=np.int64)
+        np.cumsum(counts, out=rowptr[1:])
+        self.rowptr = rowptr
+        self.nbr = np.ascontiguousarray(self.nbr[keep])
+        self.hist = np.ascontiguousarray(self.hist[keep])
+        self._plan_blocks()
+        self._own = np.ascontiguousarray(own)
+        self._off = np.ascontiguousarray(self.offsets_id[self.ids])
+
+    # ---------------------------------------------------------------- step
+    def _gather(self):
+        RG.gather_wrench(self.com, self.quat, self._own, self._off, self.f, self.t,
+                         self.bforce, self.btorque)
+
+    def _spheres(self):
+        RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
+        RG.sphere_positions(self.com, self.quat, self._own, self._off, self.x)
+        RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,
+                             self.v)
+        self.w[:] = self.omega[self._own]
+
+    def _step(self, fused_first: bool, sync: bool):
+        g = self.gravity
+        h = 0.5 * self.dt
+        _kick(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
+              self.frozen)
+        _drift(self.com, self.vel, self.dt, self.frozen)
+        keep = self.lw[self.frozen].copy() if self.frozen.any() else None
+        RG.rotate_bodies(self.quat, self.lw, self.binertia, self.dt)
+        if keep is not None:
+            self.lw[self.frozen] = keep
+        self._spheres()
+        if _max_disp2(self.x, self.x0) > 0.25 * self.skin * self.skin:
+            self.rebuild()
+        self.time += self.dt
+        for aug in self.augers:
+            aug.advance(self.time)
+        self.compute_forces()
+        self._gather()
+        _kick(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
+              self.frozen)
+        RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
+        RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,
+                             self.v)
+        self.w[:] = self.omega[self._own]
+        self.step_count += 1
+
+    # ---------------------------------------------------------------- diagnostics
+    def kinetic_energy(self) -> tuple[float, float]:
+        live = ~self.frozen
+        et = 0.5 * float(np.sum(self.bmass[live] * np.sum(self.vel[live] ** 2, axis=1)))
+        er = float(np.sum(RG.rotational_energy(self.quat[live], self.lw[live],
+                                               self.binertia[live])))
+        return et, er
+
+    def body_positions_of_spheres(self) -> np.ndarray:
+        return self.com[self.owner_id]

@@ -1,0 +1,825 @@
+"""Scene `transport`: the reference auger in its borehole, rotating and vibrating (DESIGN.md s6).
+
+World frame: hole bottom z = 0 (plane, rock), borehole wall the cylinder rho = D_h/2 about the z
+axis (rock; chips inside), gravity -g e_z. The auger (steel; `chips.tool.AugerWall`, analytic
+geometry `chips.auger`) turns about +z at Omega and moves axially by z_tool(t) (the sinusoid
+A sin(2 pi f t) or the impact stage's history). Its flute bottom (tool frame z_b) sits so that
+at its lowest point the tool clears the hole bottom by `clearance` (default d_max, so that no
+chip is ever pinched between the tool end and the bottom - a rigid chip cannot be crushed):
+z_b = clearance - min_t z_tool(t) (A + clearance for the sinusoid).
+
+Rotation sense. The configured `speed_rpm` is the DRILLING speed: positive means the sense that
+lifts chips for the flight's handedness (`AugerGeometry.lifting_sense`, Omega = -h |n| for a
+flight of handedness h: a right-handed flight turns clockwise seen from above). A negative
+speed turns the tool backwards (the flight then pushes chips down) - tests/chips prove both.
+
+Materials (pair table indices): 0 chip, 1 auger steel, 2 borehole rock (the chip material's
+elastic constants, its own chip-rock pair: DESIGN.md s6 - the wall/flight friction contrast is
+what makes a screw convey).
+
+Charge: `chips.packing` (insertion + rain-and-settle with the tool at rest, trimmed to h_bed),
+seeded by the packing seed only.
+
+K_re(t) (DESIGN.md s6, `chips.metrics`): mass fraction of the initial charge whose centre lies
+above z_d (default h_bed). A chip whose centre rises above the exit height (default: the top of
+the flight at rest, z_b + L_f) has left the flute: it is recorded in the discharge ledger (time,
+height) and parked - moved out of the borehole to a slot of a parking lattice, held there at
+rest (its contact force replaced by -m g) and never simulated again. A chip found outside the
+borehole (leak through a wall, numerical escape) is recorded as having left BELOW z_d and
+parked the same way; the count of leaks is a summary key (expected 0). Nothing is ever deleted:
+in-domain + left-above + left-below = the initial charge mass, checked at the end.
+
+Load on the tool: the auger's contact forces are computed into separate buffers; by Newton's
+third law the chips act on the tool with -F_i at the contacts, so the torque about +z on the
+tool is M_z = -sum_i [(x_i x F_i)_z + T_i,z] (x_i the sphere centre, T_i the contact torque on
+the sphere about its centre: the angular momentum the contact gives the sphere about the axis
+is (x_i x F_i + T_i)_z) and the axial force F_z = -sum_i F_i,z. Reported: the load torque
+tau_load = -M_z sign(Omega) (> 0 resists the rotation; what the rotary stage must supply) and
+the axial force on the tool (> 0 pushes the tool up), both averaged over each sample interval.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import auger as A
+from .. import metrics as M
+from .. import packing as PK
+from .. import psd as P
+from .._jit import njit
+from ..engine import Simulation, Watchdog
+from ..kernels import auger_walls as ka
+from ..kernels.walls import CY_COLS, PL_COLS
+from ..materials import pair_table
+from ..timestep import check_dt, rayleigh_time, time_step_limits
+from ..tool import AugerWall
+
+FIDELITIES = ["spheres", "clumps", "bonded"]
+PSD_KINDS = ["loguniform_mass", "lognormal_mass", "mono"]
+MAT_CHIP, MAT_STEEL, MAT_ROCK = 0, 1, 2
+
+
+def _f(default, unit, doc, source="assumption", **bounds):
+    return field(default=default, metadata={"unit": unit, "doc": doc, "source": source, **bounds})
+
+
+def _check(obj):
+    for name, f in obj.__dataclass_fields__.items():
+        md = f.metadata
+        val = getattr(obj, name)
+        if "choices" in md and val not in md["choices"]:
+            raise ValueError(f"{name} = {val!r}: allowed: {md['choices']}")
+        if isinstance(val, bool) or not isinstance(val, (int, float)):
+            continue
+        unit = md.get("unit", "")
+        if not math.isfinite(val):
+            raise ValueError(f"{name} = {val} {unit}: must be finite")
+        for key, ok, word in (("gt", lambda a, b: a > b, ">"), ("ge", lambda a, b: a >= b, ">="),
+                              ("lt", lambda a, b: a < b, "<"), ("le", lambda a, b: a <= b, "<=")):
+            if key in md and not ok(val, md[key]):
+                raise ValueError(f"{name} = {val} {unit}: allowed: {word} {md[key]}")
+
+
+@dataclass(frozen=True)
+class Auger:
+    """Config section `chips.auger`: the reference auger (DESIGN.md s6). The flute bottom's
+    height is set by the scene (tool clears the hole bottom by `transport.clearance`)."""
+
+    shaft_diameter: float = _f(1.0e-3, "m", "shaft (core) diameter", "DESIGN.md s6",
+                               gt=0.0, le=0.5)
+    outer_diameter: float = _f(3.0e-3, "m", "outer diameter of the flight", "DESIGN.md s6",
+                               gt=0.0, le=0.5)
+    flight_thickness: float = _f(0.25e-3, "m", "flight thickness along the axis",
+                                 "DESIGN.md s6", gt=0.0, le=0.5)
+    lift_angle_deg: float = _f(20.0, "deg", "lift angle at the outer radius (pitch = pi D "
+                               "tan alpha)", "DESIGN.md s6", gt=0.0, lt=90.0)
+    flute_length: float = _f(12.0e-3, "m", "axial length of the flight", "DESIGN.md s6",
+                             gt=0.0, le=10.0)
+    handedness: int = _f(1, "1", "+1 right-handed flight, -1 left-handed", ge=-1, le=1)
+    tip_length: float = _f(0.0, "m", "conical tip below the flute (0 = flat end)", ge=0.0,
+                           le=0.5)
+
+    def __post_init__(self):
+        _check(self)
+        self.geometry(0.0)   # geometry checks (flight thicker than the pitch, ...)
+
+    def geometry(self, z_bottom: float) -> A.AugerGeometry:
+        return A.AugerGeometry(shaft_diameter=self.shaft_diameter,
+                               outer_diameter=self.outer_diameter,
+                               flight_thickness=self.flight_thickness,
+                               lift_angle_deg=self.lift_angle_deg,
+                               flute_length=self.flute_length, z_bottom=z_bottom,
+                               handedness=int(self.handedness), tip_length=self.tip_length)
+
+
+@dataclass(frozen=True)
+class Transport:
+    """Config section `chips.transport` (scene `transport`)."""
+
+    borehole_diameter: float = _f(3.3e-3, "m", "borehole diameter", "DESIGN.md s6",
+                                  gt=0.0, le=1.0)
+    h_bed: float = _f(4.0e-3, "m", "bed height of the initial charge", "DESIGN.md s6",
+                      gt=0.0, le=1.0)
+    z_d: float = _f(0.0, "m", "discharge height of K_re (0 = h_bed)", "DESIGN.md s6",
+                    ge=0.0, le=10.0)
+    t_end: float = _f(3.0, "s", "simulated time", "DESIGN.md s6", gt=0.0, le=1e3)
+    fidelity: str = field(default="spheres", metadata={
+        "choices": FIDELITIES, "doc": "chip particles: spheres with rolling friction, or "
+        "rigid three-sphere clumps (chips.clumps; chips/scenes/transport_clumps.py), or "
+        "bonded three-sphere agglomerates (chips.bonds; chips/scenes/transport_bonded.py)"})
+    clump_shape: str = field(default="triangle", metadata={
+        "choices": ["triangle", "line"], "doc": "clumps and bonded chips: three spheres on an "
+        "equilateral triangle or a line"})
+    clump_spacing: float = _f(1.0, "1", "clumps: centre distance / sphere radius (2 = "
+                              "touching; bonded chips always touch)", gt=0.0, le=2.0)
+    bond_normal_stiffness: float = _f(1e9, "N/m^3", "bonded chips: normal stiffness per area",
+                                      "DESIGN.md s6", gt=0.0, le=1e18)
+    bond_shear_stiffness: float = _f(1e9, "N/m^3", "bonded chips: shear stiffness per area",
+                                     "DESIGN.md s6", gt=0.0, le=1e18)
+    bond_normal_strength: float = _f(1e5, "Pa", "bonded chips: critical normal stress",
+                                     "DESIGN.md s6", gt=0.0, le=1e10)
+    bond_shear_strength: float = _f(1e5, "Pa", "bonded chips: critical shear stress",
+                                    "DESIGN.md s6", gt=0.0, le=1e10)
+    bond_scale: float = _f(0.8, "1", "bonded chips: bonded-disk radius / sphere radius",
+                           "DESIGN.md s6", gt=0.0, le=1.0)
+    psd: str = field(default="loguniform_mass", metadata={
+        "choices": PSD_KINDS, "doc": "size distribution: log-uniform by mass over [d_min, "
+        "d_max] (chips.psd.default_psd), log-normal by mass (median, sigma_ln), or mono "
+        "(every chip d_max)", "source": "docs/chips_particles.md"})
+    d_min: float = _f(0.3e-3, "m", "PSD truncation: smallest chip (the measured range starts "
+                      "at 0.1 mm; d_min sets dt and the chip count - a charted choice, "
+                      "docs/chips_transport.md)", "DESIGN.md s6", gt=0.0, le=0.1)
+    d_max: float = _f(1.0e-3, "m", "PSD truncation: largest chip", "DESIGN.md s6",
+                      gt=0.0, le=0.1)
+    median: float = _f(0.4e-3, "m", "log-normal PSD: mass median d50", gt=0.0, le=0.1)
+    sigma_ln: float = _f(0.6, "1", "log-normal PSD: standard deviation of ln d", gt=0.0, le=5.0)
+    clearance: float = _f(0.0, "m", "gap between the tool end and the hole bottom at the "
+                          "tool's lowest point (0 = d_max: a chip caught under the tool end is "
+                          "pushed, never crushed - rigid chips have no crushing model; with "
+                          "0.05 mm the paper clump run blew up at 0.03 s)", ge=0.0, le=0.1)
+    exit_height: float = _f(0.0, "m", "chips whose centre rises above this height have left "
+                            "the flute (0 = top of the flight at rest)", ge=0.0, le=10.0)
+    fill_factor: float = _f(2.0, "1", "insertion column height / h_bed (packing)", ge=1.0,
+                            le=20.0)
+    insert_tries: int = _f(300, "1", "random tries per chip of the insertion", ge=1,
+                           le=100000)
+    settle_gravity: float = _f(25.0, "m/s^2", "gravity of the rain-and-settle packing (tool "
+                               "at rest)", gt=0.0, le=1000.0)
+    settle_v_stop: float = _f(5e-3, "m/s", "settling ends when the fastest chip is slower",
+                              gt=0.0, le=10.0)
+    settle_time_max: float = _f(0.3, "s", "longest settling time", gt=0.0, le=100.0)
+    settle_ramp: float = _f(0.01, "s", "packing: time of the quasi-static gravity ramp from "
+                            "settle_gravity to the run's gravity, and of the rest after it",
+                            gt=0.0, le=10.0)
+    sample_dt: float = _f(2e-3, "s", "interval of the K_re / torque / trajectory samples "
+                          "(also of the discharge check)", gt=0.0, le=10.0)
+    n_tracked: int = _f(8, "1", "chips whose trajectories are recorded", ge=0, le=10000)
+    frame_dt: float = _f(0.05, "s", "interval of the VTU frames coloured by axial velocity "
+                         "(written to <output_dir>/frames with transport.pvd; the pipeline sets "
+                         "output_dir to the run folder; 0 = none; spheres and bonded chips)",
+                         ge=0.0, le=100.0)
+    n_summary: int = _f(200, "1", "largest number of K_re(t) samples in the summary "
+                        "(decimated; the CSV keeps all)", ge=2, le=100000)
+
+    def __post_init__(self):
+        _check(self)
+        if not self.d_max >= self.d_min:
+            raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
+
+    def size_distribution(self):
+        if self.psd == "loguniform_mass":
+            return P.TabulatedPSD(sizes=(self.d_min, self.d_max), passing=(0.0, 1.0),
+                                  basis="mass", d_min=self.d_min, d_max=self.d_max)
+        if self.psd == "lognormal_mass":
+            return P.LogNormalPSD(median=self.median, sigma_ln=self.sigma_ln, basis="mass",
+                                  d_min=self.d_min, d_max=self.d_max)
+        return None
+
+
+# ------------------------------------------------------------------------ motion
+class _Motion:
+    """Tool kinematics in the world: Omega about +z (the lifting sense for speed > 0). A
+    sampled history z_tool(t) shorter than the run is repeated with its own period (the impact
+    stage delivers a steady-state stretch; `periodic` tells whether it had to be)."""
+
+    def __init__(self, motion, sense: int, t_end: float = 0.0):
+        self.m = motion
+        self.omega_rad_s = sense * motion.omega_rad_s
+        self.t_s = motion.t_s
+        self.z_m = motion.z_m
+        self.amplitude_m = motion.amplitude_m
+        self.period = None
+        self.jump_m = 0.0
+        if motion.t_s is not None:
+            ts = np.asarray(motion.t_s, float)
+            zs = np.asarray(motion.z_m, float)
+            t0, t1 = float(ts[0]), float(ts[-1])
+            if t1 < t_end or t0 > 0.0:
+                # repeated: the drift between the stretch's ends is removed first (a
+                # drifting history repeated as is would jump back by the whole drift at every
+                # wrap); the repetition is then continuous in z (not in dz/dt)
+                b = (zs[-1] - zs[0]) / (t1 - t0)
+                zs = zs - b * (ts - ts.mean())
+                self.m = type(motion)(motion.amplitude_m, motion.frequency_hz,
+                                      motion.speed_rpm, t_s=ts, z_m=zs)
+                self.z_m = zs
+                self.period = (t0, t1 - t0)
+                self.jump_m = float(abs(zs[-1] - zs[0]))
+
+    @property
+    def periodic(self) -> bool:
+        return self.period is not None
+
+    def _wrap(self, t):
+        if self.period is None:
+            return t
+        t0, T = self.period
+        return t0 + (t - t0) % T
+
+    def phi(self, t):
+        return self.omega_rad_s * t
+
+    def z(self, t):
+        return self.m.z(self._wrap(t))
+
+    def dz_dt(self, t):
+        return self.m.dz_dt(self._wrap(t))
+
+
+class _Rest:
+    """The tool at rest at its t = 0 pose (packing)."""
+
+    def __init__(self, z0):
+        self.omega_rad_s = 0.0
+        self.t_s = None
+        self.z_m = None
+        self.amplitude_m = 0.0
+        self.z0 = z0
+
+    def phi(self, t):
+        return 0.0
+
+    def z(self, t):
+        return self.z0
+
+    def dz_dt(self, t):
+        return 0.0
+
+
+def z_tool_min(motion, t_end: float = 0.0) -> float:
+    if motion.t_s is not None:
+        return float(np.min(_Motion(motion, 1, t_end).z_m))
+    return -abs(float(motion.amplitude_m))
+
+
+# ------------------------------------------------------------------------ tool load + sink
+@njit
+def gather_tool_load(cand, x, fa, ta, f, t, acc):
+    """Add the auger's forces fa/ta on the candidates to f/t, zero fa/ta there, and
+    accumulate acc[0] += sum (x_i x F_i)_z + T_i,z and acc[1] += sum F_i,z (on the chips)."""
+    mz = 0.0
+    fz = 0.0
+    for q in range(cand.shape[0]):
+        i = cand[q]
+        mz += x[i, 0] * fa[i, 1] - x[i, 1] * fa[i, 0] + ta[i, 2]
+        fz += fa[i, 2]
+        for c in range(3):
+            f[i, c] += fa[i, c]
+            t[i, c] += ta[i, c]
+            fa[i, c] = 0.0
+            ta[i, c] = 0.0
+    acc[0] += mz
+    acc[1] += fz
+    acc[2] += 1.0
+
+
+class MeasuredAugerWall(AugerWall):
+    """AugerWall that also measures the load of the chips on the tool (module docstring)."""
+
+    def __init__(self, geom, motion, material):
+        super().__init__(geom, motion, material)
+        self.acc = np.zeros(3)
+        self.fa = np.zeros((0, 3))
+        self.ta = np.zeros((0, 3))
+
+    def add_forces(self, sim):
+        if self.fa.shape[0] != sim.n:
+            self.fa = np.zeros((sim.n, 3))
+            self.ta = np.zeros((sim.n, 3))
+        if self.cand.size == 0:
+            self.acc[2] += 1.0
+            return
+        ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
+                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
+                        self.material, sim.ptab, sim._rolling_code, sim.dt, self.fa, self.ta)
+        gather_tool_load(self.cand, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
+
+    def take_mean(self):
+        """(M_z, F_z) on the TOOL averaged since the last call (module docstring)."""
+        k = max(self.acc[2], 1.0)
+        mz, fz = -self.acc[0] / k, -self.acc[1] / k
+        self.acc[:] = 0.0
+        return mz, fz
+
+
+class Sink:
+    """Holds parked chips at rest (engine hook with the moving-wall interface)."""
+
+    def __init__(self, n):
+        self.parked = np.zeros(n, dtype=bool)   # by input id
+        self.idx = np.zeros(0, dtype=np.int64)  # by current (sorted) index
+
+    def advance(self, t):
+        pass
+
+    def rebuild(self, sim, perm):
+        self.idx = np.flatnonzero(self.parked[sim.ids]).astype(np.int64)
+
+    def add_forces(self, sim):
+        if self.idx.size:
+            sim.f[self.idx] = -sim.m[self.idx, None] * sim.gravity[None, :]
+            sim.t[self.idx] = 0.0
+
+    def memory_bytes(self):
+        return self.parked.nbytes + self.idx.nbytes
+
+
+# ------------------------------------------------------------------------ world
+@dataclass
+class World:
+    geom: A.AugerGeometry
+    materials: list
+    ptab: np.ndarray
+    planes: np.ndarray
+    cylinders: np.ndarray
+    r_hole: float
+    z_exit: float
+    z_top: float
+
+
+def build_world(params, sec: Transport, auger: Auger, motion) -> World:
+    chip = params.chip
+    mats = [chip, params.steel, chip]
+    ptab = pair_table(mats, {(0, 0): params.chip_chip, (0, 1): params.chip_steel,
+                             (0, 2): params.chip_rock})
+    zb = (sec.clearance if sec.clearance > 0 else sec.d_max) - z_tool_min(motion, sec.t_end)
+    geom = auger.geometry(zb)
+    r_hole = 0.5 * sec.borehole_diameter
+    if not r_hole > geom.outer_radius:
+        raise ValueError(f"borehole_diameter = {sec.borehole_diameter} m: allowed: > auger "
+                         f"outer_diameter = {geom.outer_diameter} m")
+    if sec.d_max > 2 * geom.max_sphere_radius:
+        raise ValueError(f"d_max = {sec.d_max} m: larger than the auger resolves with one "
+                         f"flight contact; allowed: <= {2 * geom.max_sphere_radius:.4g} m")
+    if sec.d_max >= 2 * (r_hole - geom.shaft_radius):
+        raise ValueError(f"d_max = {sec.d_max} m: does not fit between shaft and borehole; "
+                         f"allowed: < {2 * (r_hole - geom.shaft_radius):.4g} m")
+    z_exit = sec.exit_height if sec.exit_height > 0 else zb + geom.flute_length
+    h_fill = sec.fill_factor * sec.h_bed
+    if not z_exit > max(h_fill, sec.h_bed):
+        raise ValueError(f"exit_height = {z_exit} m: allowed: above the insertion column "
+                         f"fill_factor h_bed = {h_fill} m")
+    z_top = z_exit + 2 * sec.d_max
+    planes = np.zeros((1, PL_COLS))
+    planes[0, 5] = 1.0
+    planes[0, 9] = MAT_ROCK
+    cyl = np.zeros((1, CY_COLS))
+    cyl[0] = [0.0, 0.0, r_hole, 1.0, -sec.d_max, z_top, 0.0, MAT_ROCK]
+    return World(geom, mats, ptab, planes, cyl, r_hole, z_exit, z_top)
+
+
+def time_step(params, world: World, r, mass):
+    """dt = dt_fraction x Rayleigh time of the smallest chip, checked against the Rayleigh and
+    Hertz limits of every pair that can meet (chips.timestep)."""
+    lim = time_step_limits(r, mass, np.zeros(r.size, int), world.materials, world.ptab,
+                           [MAT_STEEL, MAT_ROCK], params.impact_velocity,
+                           params.hertz_steps_per_contact)
+    c = world.materials[MAT_CHIP]
+    dt = params.dt_fraction * rayleigh_time(float(r.min()), c.density, c.shear_modulus,
+                                            c.poisson_ratio)
+    warnings = check_dt(dt, lim, params.unsafe_dt)
+    return dt, lim, warnings
+
+
+def _sim(params, world, x, r, motion, gravity, dt, energy_scale, measured=True, hooks=()):
+    mat = np.zeros(r.size, dtype=np.int32)
+    cls = MeasuredAugerWall if measured else AugerWall
+    aug = cls(world.geom, motion, MAT_STEEL)
+    sink = Sink(r.size)
+    wd = Watchdog(params.watchdog_interval, params.watchdog_factor, energy_scale=energy_scale)
+    sim = Simulation(x, r, mat, world.materials, world.ptab, planes=world.planes,
+                     cylinders=world.cylinders, gravity=(0.0, 0.0, -gravity), dt=dt,
+                     skin=params.skin, rolling=params.contact.rolling, threads=params.threads,
+                     overlap_tolerance=params.overlap_tolerance, watchdog=wd,
+                     augers=[aug, *hooks, sink])
+    return sim, aug, sink
+
+
+def diameters(sec: Transport, n: int, rng) -> np.ndarray:
+    psd = sec.size_distribution()
+    if psd is None:
+        return np.full(n, sec.d_max)
+    return P.sample_diameters(psd, n, rng)
+
+
+def _settle(sim, sec, dt, gravity, progress=None) -> int:
+    """Rain and settle, gravity ramp, rest (module `chips.packing` step 2); returns the steps."""
+    chunk = max(1, int(round(2e-3 / dt)))
+    n_max = int(math.ceil(sec.settle_time_max / dt))
+    steps = 0
+
+    def vmax():
+        return float(np.sqrt((sim.v ** 2).sum(axis=1).max()))
+
+    # phase 1: rain and settle under settle_gravity
+    while steps < n_max:
+        k = min(chunk, n_max - steps)
+        sim.run(k)
+        steps += k
+        v = vmax()
+        if progress is not None:
+            progress(min(1.0, steps / n_max), f"packing: t = {sim.time:.3g} s, "
+                     f"v_max = {v:.3g} m/s")
+        if v < sec.settle_v_stop and steps * dt > 0.02:
+            break
+    # phase 2: ramp gravity quasi-statically to the run's gravity (releases the extra elastic
+    # overlap through the contact damping, so the charge starts near equilibrium)
+    n_ramp = max(1, int(round(sec.settle_ramp / dt)))
+    sub = max(1, n_ramp // 20)
+    done = 0
+    while done < n_ramp:
+        k = min(sub, n_ramp - done)
+        done += k
+        sim.gravity[2] = -(sec.settle_gravity + (gravity - sec.settle_gravity) * done / n_ramp)
+        sim.run(k)
+    steps += n_ramp
+    # phase 3: rest at the run's gravity
+    n_hold = max(1, int(round(sec.settle_ramp / dt)))
+    sim.run(n_hold)
+    steps += n_hold
+    return steps
+
+
+def pack(params, sec: Transport, world: World, z0: float, gravity: float,
+         progress=None) -> PK.Bed:
+    """The initial charge (chips.packing): insertion, rain-and-settle with the tool at rest at
+    z_tool = z0 (under settle_gravity, then a quasi-static ramp to the run's `gravity` and a
+    rest), trim to h_bed."""
+    rng = PK.rng_for(params.seed)
+    psd = sec.size_distribution()
+    h_fill = sec.fill_factor * sec.h_bed
+    if psd is None:
+        vmean = P.sphere_volume(sec.d_max)
+    else:
+        vmean = P.mean_volume(psd)
+    n = max(1, int(math.ceil(PK.annulus_volume(world.geom.shaft_radius, world.r_hole, h_fill)
+                             * 0.36 / vmean)))
+    d = diameters(sec, n, rng)
+    g = A.pack_auger(world.geom)
+    placed, x = PK.insert_spheres(d, g, world.r_hole, h_fill, rng, ztool=z0,
+                                  max_tries=sec.insert_tries)
+    x, r = x[placed], 0.5 * d[placed]
+    if r.size == 0:
+        raise ValueError("transport packing: no chip fits between the shaft and the borehole")
+    mass = world.materials[MAT_CHIP].density * 4.0 / 3.0 * np.pi * r ** 3
+    dt, _, _ = time_step(params, world, r, mass)
+    scale = float(mass.sum() * sec.settle_gravity * h_fill)
+    sim, _, _ = _sim(params, world, x, r, _Rest(z0), sec.settle_gravity, dt, scale,
+                     measured=False)
+    steps = _settle(sim, sec, dt, gravity, progress)
+    xs, rs = sim.by_id("x"), sim.by_id("r")
+    keep = PK.trim_to_height(xs, rs, sec.h_bed)
+    return PK.Bed(x=xs[keep].copy(), r=rs[keep].copy(), n_inserted=int(r.size),
+                  settle_time_s=sim.time, settle_steps=steps, z_bottom=world.geom.z_bottom,
+                  seed=int(params.seed))
+
+
+# ------------------------------------------------------------------------ run
+def _module():
+    import sys
+    return sys.modules[__name__]
+
+
+class _Sampler:
+    """Observer: discharge/leak check, K_re, tool load, tracked trajectories."""
+
+    def __init__(self, interval, world, ledger, sink, aug, tracked, d_max, bonds=None):
+        self.bonds = bonds
+        self.broken = []
+        self.interval = interval
+        self.world = world
+        self.ledger = ledger
+        self.sink = sink
+        self.aug = aug
+        self.tracked = tracked
+        self.t, self.kre, self.mz, self.fz, self.traj = [], [], [], [], []
+        self.n_in = []
+        self.leaks = 0
+        self.slot = 0
+        self.pitch = 1.2 * d_max
+        self.park_z = world.z_top + 4 * d_max
+
+    def _park(self, sim, ids):
+        k = np.empty(ids.size, dtype=np.int64)
+        pos = np.empty((ids.size, 3))
+        for j in range(ids.size):
+            s = self.slot
+            self.slot += 1
+            row, col = divmod(s, 32)
+            pos[j] = [self.world.r_hole + 3 * self.pitch + col * self.pitch,
+                      row * self.pitch, self.park_z]
+        inv = np.empty(sim.n, dtype=np.int64)
+        inv[sim.ids] = np.arange(sim.n)
+        k = inv[ids]
+        sim.x[k] = pos
+        sim.v[k] = 0.0
+        sim.w[k] = 0.0
+        sim.f[k] = -sim.m[k, None] * sim.gravity[None, :]
+        sim.t[k] = 0.0
+        self.sink.parked[ids] = True
+        if self.bonds is not None:
+            self.bonds.break_spheres(ids)
+        self.sink.idx = np.flatnonzero(self.sink.parked[sim.ids]).astype(np.int64)
+
+    def check_exits(self, sim):
+        x = sim.by_id("x")
+        r = sim.by_id("r")
+        live = ~self.sink.parked
+        rho = np.hypot(x[:, 0], x[:, 1])
+        up = live & (x[:, 2] > self.world.z_exit)
+        leak = live & ~up & ((rho > self.world.r_hole + 0.5 * r) | (x[:, 2] < -0.5 * r))
+        ids_up = np.flatnonzero(up)
+        ids_leak = np.flatnonzero(leak)
+        if ids_up.size:
+            self.ledger.record_exit(sim.time, ids_up, x[ids_up, 2])
+        if ids_leak.size:
+            # a leak counts as not removed: recorded at a height below z_d
+            self.ledger.record_exit(sim.time, ids_leak,
+                                    np.minimum(x[ids_leak, 2], self.ledger.z_d - 1.0))
+            self.leaks += int(ids_leak.size)
+        both = np.concatenate([ids_up, ids_leak])
+        if both.size:
+            self._park(sim, both)
+        return x
+
+    def __call__(self, sim):
+        x = self.check_exits(sim)
+        z = np.where(self.sink.parked, np.nan, x[:, 2])
+        self.t.append(sim.time)
+        self.kre.append(self.ledger.k_re(z))
+        mz, fz = self.aug.take_mean()
+        self.mz.append(mz)
+        self.fz.append(fz)
+        self.traj.append(np.where(self.sink.parked[self.tracked, None], np.nan,
+                                  x[self.tracked]))
+        self.n_in.append(int((~self.sink.parked).sum()))
+        self.broken.append(self.bonds.n_broken if self.bonds is not None else 0)
+
+
+class _Frames:
+    def __init__(self, folder, interval, sink):
+        from pathlib import Path
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.interval = interval
+        self.sink = sink
+        self.frames = []
+
+    def __call__(self, sim):
+        from ..output import write_pvd
+        name = f"transport_{sim.step_count:09d}.vtu"
+        live = ~self.sink.parked[sim.ids]
+        write_chips_vtu(self.folder / name, sim.x[live], sim.r[live], sim.v[live],
+                        sim.ids[live])
+        self.frames.append((sim.time, name))
+        write_pvd(self.folder / "transport.pvd", self.frames)
+
+
+def write_chips_vtu(path, x, r, v, ids):
+    """VTU point cloud of chips with radius, velocity and the axial velocity v_z (colour)."""
+    import os
+    import meshio
+    n = x.shape[0]
+    mesh = meshio.Mesh(np.asarray(x, float), [("vertex", np.arange(n).reshape(-1, 1))],
+                       point_data={"radius": np.asarray(r, float),
+                                   "velocity": np.asarray(v, float),
+                                   "axial_velocity": np.asarray(v, float)[:, 2].copy(),
+                                   "id": np.asarray(ids, np.int64)})
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    meshio.write(tmp, mesh, file_format="vtu")
+    os.replace(tmp, path)
+    return path
+
+
+def prepare(params, sec: Transport, auger: Auger, motion, gravity: float,
+            progress=None) -> PK.Bed:
+    """The packed charge `run` would start from (for reuse across runs of one pose and
+    gravity)."""
+    world = build_world(params, sec, auger, motion)
+    z0 = _Motion(motion, 1, sec.t_end).z(0.0)
+    return pack(params, sec, world, float(z0), gravity, progress)
+
+
+def run(params, sec: Transport, auger: Auger, gravity: float, motion, *, progress=None,
+        output_dir=None, bed: PK.Bed | None = None) -> dict:
+    """Pack (unless `bed`, a charge packed by `pack` for the same auger pose, is given), then
+    run the transport scene for t_end. Returns a dict of arrays and the summary (the stage
+    wraps it in its Result). Fidelity "clumps" runs chips/scenes/transport_clumps.py."""
+    if sec.fidelity == "clumps":
+        if bed is not None:
+            raise ValueError("bed: a sphere charge cannot start a clump run (fidelity = clumps)")
+        from . import transport_clumps
+        return transport_clumps.run(params, sec, auger, gravity, motion, progress=progress,
+                                    output_dir=output_dir)
+    wall0 = time.perf_counter()
+    if not (math.isfinite(gravity) and gravity >= 0):
+        raise ValueError(f"gravity = {gravity} m/s^2: allowed: >= 0 and finite")
+    world = build_world(params, sec, auger, motion)
+    sense = world.geom.lifting_sense
+    wmotion = _Motion(motion, sense, sec.t_end)
+    z0 = float(wmotion.z(0.0))
+
+    def prog_pack(frac, msg):
+        if progress is not None:
+            progress(0.1 * frac, msg)
+
+    bonds = None
+    n_chips = None
+    if sec.fidelity == "bonded":
+        if bed is not None:
+            raise ValueError("bed: a sphere charge cannot start a bonded run")
+        from . import transport_bonded
+        bed, bonds, n_chips = transport_bonded.pack(params, sec, world, z0, gravity,
+                                                    _module(), prog_pack if progress else None)
+    elif bed is None:
+        bed = pack(params, sec, world, z0, gravity, prog_pack if progress else None)
+    elif not math.isclose(bed.z_bottom, world.geom.z_bottom, rel_tol=0, abs_tol=1e-12):
+        raise ValueError(f"bed: packed around a flute bottom at {bed.z_bottom} m; this run's "
+                         f"is at {world.geom.z_bottom} m (other amplitude/clearance); allowed: "
+                         "a bed packed for the same tool pose")
+    x, r = bed.x, bed.r
+    n = r.size
+    mass = world.materials[MAT_CHIP].density * 4.0 / 3.0 * np.pi * r ** 3
+    dt, lim, warnings = time_step(params, world, r, mass)
+    if wmotion.periodic:
+        warnings = list(warnings) + [
+            f"tool history covers {wmotion.period[1]:.4g} s from t = {wmotion.period[0]:.4g} s; "
+            f"the drift between its ends removed and repeated periodically over t_end = {sec.t_end:.4g}"
+            f" s (step at each wrap {wmotion.jump_m:.3g} m)"]
+    wmax = abs(wmotion.omega_rad_s) * world.geom.outer_radius
+    vt = abs(motion.amplitude_m) * 2 * np.pi * motion.frequency_hz if motion.t_s is None else \
+        float(np.max(np.abs(np.diff(motion.z_m) / np.diff(motion.t_s))))
+    scale = float(mass.sum() * (max(gravity, 1e-3) * world.z_top + wmax ** 2 + vt ** 2))
+    sim, aug, sink = _sim(params, world, x, r, wmotion, gravity, dt, scale,
+                          hooks=[bonds] if bonds is not None else [])
+    if bonds is not None:
+        from ..bonds import bond_critical_dt
+        m_s, i_s = sim.by_id("m"), sim.by_id("inertia")
+        dt_b = bond_critical_dt(m_s, i_s, bonds.bi_id, bonds.bj_id, bonds.tab)
+        if dt > dt_b and not params.unsafe_dt:
+            raise ValueError(f"dt = {dt:.4g} s exceeds the parallel-bond limit {dt_b:.4g} s "
+                             "(chips.bonds.bond_critical_dt); allowed: dt <= that limit")
+    z_d = sec.z_d if sec.z_d > 0 else sec.h_bed
+    ledger = M.DischargeLedger(mass, z_d)
+    ntr = min(sec.n_tracked, n)
+    tracked = np.unique(np.linspace(0, n - 1, ntr).round().astype(np.int64)) if ntr else \
+        np.zeros(0, np.int64)
+    interval = max(1, int(round(sec.sample_dt / dt)))
+    sampler = _Sampler(interval, world, ledger, sink, aug, tracked, sec.d_max, bonds)
+    sampler(sim)                       # t = 0 sample
+    obs = [sampler]
+    frames = None
+    if output_dir and sec.frame_dt > 0:
+        frames = _Frames(output_dir + "/frames", max(1, int(round(sec.frame_dt / dt))), sink)
+        frames(sim)
+        obs.append(frames)
+    nsteps = int(math.ceil(sec.t_end / dt))
+
+    def prog(frac, msg):
+        if progress is not None:
+            progress(0.1 + 0.9 * frac, f"transport: {msg}")
+
+    run_wall = sim.run(nsteps, observers=obs, progress=prog if progress else None,
+                       label="transport")
+    if nsteps % interval:
+        sampler(sim)
+    xf = sim.by_id("x")
+    live = ~sink.parked
+    bal = ledger.mass_balance(live)
+    total = bal["in_domain_kg"] + bal["left_above_kg"] + bal["left_below_kg"]
+    if not math.isclose(total, bal["total_kg"], rel_tol=1e-12):
+        raise RuntimeError(f"mass balance violated: {bal}")
+    t = np.array(sampler.t)
+    kre = np.array(sampler.kre)
+    td, kd = M.decimate(t, kre, sec.n_summary)
+    mz = np.array(sampler.mz)
+    fz = np.array(sampler.fz)
+    om = wmotion.omega_rad_s
+    load = -mz * (np.sign(om) if om != 0 else 1.0)
+    summary = {
+        "scene": "transport", "method": f"DEM hertz/history/{params.contact.rolling}, "
+        "analytic auger", "fidelity": sec.fidelity,
+        "K_re_final": float(kre[-1]), "K_re_t": {"t_s": td.tolist(), "value": kd.tolist()},
+        "z_d_m": z_d, "h_bed_m": sec.h_bed, "bed_top_m": bed.top,
+        "t_end_s": float(sim.time), "n_chips": int(n if n_chips is None else n_chips),
+        "n_spheres": int(n), "n_bonds": int(bonds.bi_id.size) if bonds is not None else 0,
+        "n_inserted": bed.n_inserted, "charge_mass_kg": float(mass.sum()),
+        "discharged": int(ledger.left.sum() - sampler.leaks), "leaked": int(sampler.leaks),
+        "mass_balance": bal,
+        "dt_s": dt, "rayleigh_dt_s": lim["rayleigh_dt_s"], "hertz_dt_s": lim["hertz_dt_s"],
+        "limit_dt_s": lim["limit_dt_s"], "steps": int(nsteps),
+        "packing_steps": bed.settle_steps, "packing_time_s": bed.settle_time_s,
+        "particle_steps_per_s": float(n * nsteps / run_wall) if run_wall > 0 else 0.0,
+        "mean_torque_nm": float(np.mean(load[1:])) if load.size > 1 else 0.0,
+        "mean_axial_force_n": float(np.mean(-fz[1:])) if fz.size > 1 else 0.0,
+        "omega_rad_s": om, "lifting_sense": int(sense),
+        "z_flute_bottom_m": world.geom.z_bottom, "exit_height_m": world.z_exit,
+        "d_min_m": float(r.min() * 2), "d_max_m": float(r.max() * 2),
+        "broken_bonds": int(sampler.broken[-1]), "threads": sim.threads,
+        "neighbour_rebuilds": sim.rebuilds,
+        "run_wall_s": run_wall, "wall_s": time.perf_counter() - wall0,
+    }
+    if bonds is not None:
+        # bonds broken by the flow (parking breaks the bonds of discharged spheres too)
+        summary["K_re_basis"] = "sphere mass (bonded chips are followed fragment by fragment)"
+    return {"summary": summary, "warnings": warnings, "broken": np.array(sampler.broken),
+            "x": xf, "v": sim.by_id("v"),
+            "w": sim.by_id("w"), "r": sim.by_id("r"), "x0": x, "mass": mass,
+            "parked": sink.parked.copy(), "t": t, "K_re": kre, "torque": load,
+            "axial_force": -fz, "n_in": np.array(sampler.n_in), "tracked": tracked,
+            "traj": np.array(sampler.traj).reshape(len(sampler.t), tracked.size, 3),
+            "t_left": ledger.t_left.copy(), "z_left": ledger.z_left.copy(),
+            "frames": frames.frames if frames else [], "geom": world.geom,
+            "r_hole": world.r_hole}
+
+
+# ------------------------------------------------------------------------ export
+def export(folder, *, t, k_re, torque, axial_force, traj, tracked, x, v, r, parked, geom,
+           r_hole, z_d, n_in=None, broken=None) -> list:
+    """K_re(t) CSV + PNG, tool load CSV, trajectories PNG (x, y, z vs t and 3-D), the final
+    chips as VTU coloured by axial velocity, the auger surface VTU (world frame at t = 0)."""
+    from pathlib import Path
+
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..output import write_series_csv
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    cols = {"t_s": t, "K_re": k_re, "load_torque_nm": torque, "axial_force_n": axial_force}
+    if n_in is not None and len(n_in) == len(t):
+        cols["chips_in_domain"] = n_in
+    if broken is not None and len(broken) == len(t):
+        cols["broken_bonds"] = broken
+    out.append(write_series_csv(folder / "chips_K_re.csv", cols))
+    fig, ax = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    ax[0].plot(t, k_re, "C0-")
+    ax[0].set_ylabel("K_re (mass fraction above z_d)")
+    ax[0].set_title(f"chip removal, z_d = {z_d * 1e3:g} mm")
+    ax[0].set_ylim(-0.02, 1.02)
+    ax[0].grid(alpha=0.3)
+    ax[1].plot(t[1:], np.asarray(torque)[1:] * 1e6, "C1-", lw=0.8)
+    ax[1].set_ylabel("load torque (uN m)")
+    ax[1].set_xlabel("t (s)")
+    ax[1].grid(alpha=0.3)
+    fig.tight_layout()
+    p = folder / "chips_K_re.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    out.append(p)
+    traj = np.asarray(traj)
+    if traj.size:
+        fig = plt.figure(figsize=(10, 4.8))
+        axs = [fig.add_subplot(1, 2, 1)]
+        a3 = fig.add_subplot(1, 2, 2, projection="3d")
+        for j in range(traj.shape[1]):
+            c = f"C{j % 10}"
+            axs[0].plot(t, traj[:, j, 2] * 1e3, c + "-", lw=1.0, label=f"chip {tracked[j]}")
+            axs[0].plot(t, traj[:, j, 0] * 1e3, c + ":", lw=0.6)
+            axs[0].plot(t, traj[:, j, 1] * 1e3, c + "--", lw=0.6)
+            a3.plot(traj[:, j, 0] * 1e3, traj[:, j, 1] * 1e3, traj[:, j, 2] * 1e3, c, lw=0.8)
+        axs[0].set_xlabel("t (s)")
+        axs[0].set_ylabel("z (solid), x (dotted), y (dashed)  (mm)")
+        axs[0].grid(alpha=0.3)
+        axs[0].legend(fontsize=7, loc="upper left")
+        a3.set_xlabel("x (mm)")
+        a3.set_ylabel("y (mm)")
+        a3.set_zlabel("z (mm)")
+        fig.tight_layout()
+        p = folder / "chips_trajectories.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        out.append(p)
+    live = ~np.asarray(parked, bool)
+    ids = np.flatnonzero(live)
+    out.append(write_chips_vtu(folder / "chips_final.vtu", np.asarray(x)[live],
+                               np.asarray(r)[live], np.asarray(v)[live], ids))
+    p = folder / "auger_surface.vtu"
+    A.write_auger_vtu(geom, p)
+    out.append(p)
+    return out

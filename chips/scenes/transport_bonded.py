@@ -1,0 +1,141 @@
+"""The `transport` scene with bonded three-sphere agglomerates (fidelity "bonded").
+
+Each chip is three touching equal spheres (`chips.bonds.bonded_agglomerate`: volume exactly
+pi d^3/6 for the chip's PSD diameter d) held by Potyondy-Cundall parallel bonds (C3's kernel
+`chips.bonds.bond_forces`: incremental normal/shear forces and twisting/bending moments,
+breakage at the critical normal or shear stress, a broken bond never re-forms). The spheres are
+ordinary engine particles (each integrated on its own; the Hertz contact of a bonded pair acts
+in parallel with the bond and starts unloaded because the spheres touch). The bond forces enter
+through an engine hook (`BondHook`, called after the walls and the auger in every force pass).
+
+Packing: as for clumps (bounding sphere of each agglomerate inserted without overlap, random
+orientation from the packing generator, rain-and-settle, gravity ramp, trim per chip); the
+bonds are then formed anew, unloaded, in the settled configuration.
+
+K_re, the discharge ledger and the parking act per SPHERE (mass-weighted): a chip that breaks
+is followed fragment by fragment; for intact chips this differs from a centre-of-mass criterion
+only while a chip straddles z_d. A parked sphere's bonds are broken at parking (they would
+otherwise keep an incremental load that no longer describes anything). Broken bonds over time
+are an output (`broken_bonds`, CSV column).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .. import auger as A
+from .. import bonds as B
+from .. import packing as PK
+from .. import rigid as RG
+
+
+class BondHook:
+    """Engine hook (moving-wall interface): parallel-bond forces on the spheres."""
+
+    def __init__(self, bi_id, bj_id, tab):
+        self.bi_id = np.ascontiguousarray(bi_id, dtype=np.int64)
+        self.bj_id = np.ascontiguousarray(bj_id, dtype=np.int64)
+        self.tab = np.ascontiguousarray(tab, dtype=np.float64)
+        self.state, self.broken = B.new_state(self.bi_id.size)
+        self.bi = self.bi_id.copy()
+        self.bj = self.bj_id.copy()
+
+    def advance(self, t):
+        pass
+
+    def rebuild(self, sim, perm):
+        inv = np.empty(sim.n, dtype=np.int64)
+        inv[sim.ids] = np.arange(sim.n)
+        self.bi = inv[self.bi_id]
+        self.bj = inv[self.bj_id]
+
+    def add_forces(self, sim):
+        if self.bi.size:
+            B.bond_forces(sim.x, sim.v, sim.w, sim.r, self.bi, self.bj, self.tab, self.state,
+                          self.broken, sim.dt, sim.f, sim.t)
+
+    def break_spheres(self, ids):
+        """Break every bond of the spheres `ids` (input order)."""
+        hit = np.isin(self.bi_id, ids) | np.isin(self.bj_id, ids)
+        self.broken[hit] = 1
+        self.state[hit] = 0.0
+
+    @property
+    def n_broken(self) -> int:
+        return B.broken_count(self.broken)
+
+    def memory_bytes(self):
+        return self.state.nbytes + self.tab.nbytes + 4 * self.bi.nbytes
+
+
+def agglomerate_charge(sec, d, com, rng, density):
+    """Sphere centres/radii and bond arrays of agglomerates of diameters d at centres com."""
+    bp = B.BondParams(**{k: getattr(sec, "bond_" + k) for k in
+                         ("normal_stiffness", "shear_stiffness", "normal_strength",
+                          "shear_strength", "scale")})
+    x, r, bi, bj, tabs, owner = [], [], [], [], [], []
+    q = rng.normal(size=(d.size, 4))
+    q /= np.linalg.norm(q, axis=1)[:, None]
+    for c in range(d.size):
+        ag = B.bonded_agglomerate(float(d[c]), sec.clump_shape, bp, density)
+        rot = RG.quat_to_matrix(q[c])
+        base = 3 * c
+        x.append(com[c] + ag.offsets @ rot.T)
+        r.append(ag.radii)
+        bi.append(ag.bi + base)
+        bj.append(ag.bj + base)
+        tabs.append(ag.table)
+        owner.append(np.full(3, c))
+    return (np.concatenate(x), np.concatenate(r), np.concatenate(bi), np.concatenate(bj),
+            np.concatenate(tabs), np.concatenate(owner), bp)
+
+
+def bounding_unit(shape) -> float:
+    """Bounding-sphere radius of an agglomerate / its d_eq (touching spheres, R = d/(2 3^1/3))."""
+    from ..clumps import shape_centres
+    R = 0.5 / 3.0 ** (1.0 / 3.0)
+    c = shape_centres(shape, R, 2.0)
+    c = c - c.mean(0)
+    return float(np.max(np.linalg.norm(c, axis=1)) + R)
+
+
+def pack(params, sec, world, z0, gravity, T, progress=None):
+    """(Bed of spheres, BondHook) - module docstring."""
+    import math
+
+    from .. import psd as P
+    rng = PK.rng_for(params.seed)
+    rb = bounding_unit(sec.clump_shape)
+    h_fill = sec.fill_factor * sec.h_bed
+    psd = sec.size_distribution()
+    vmean = P.sphere_volume(sec.d_max) if psd is None else P.mean_volume(psd)
+    n = max(1, int(math.ceil(PK.annulus_volume(world.geom.shaft_radius, world.r_hole, h_fill)
+                             * 0.36 / (vmean * (2 * rb) ** 3))))
+    d = T.diameters(sec, n, rng)
+    g = A.pack_auger(world.geom)
+    placed, com = PK.insert_spheres(2 * rb * d, g, world.r_hole, h_fill, rng, ztool=z0,
+                                    max_tries=sec.insert_tries)
+    d, com = d[placed], com[placed]
+    if d.size == 0:
+        raise ValueError("transport packing: no agglomerate fits between shaft and borehole")
+    dens = world.materials[T.MAT_CHIP].density
+    x, r, bi, bj, tab, owner, _ = agglomerate_charge(sec, d, com, rng, dens)
+    mass = dens * 4.0 / 3.0 * np.pi * r ** 3
+    dt, _, _ = T.time_step(params, world, r, mass)
+    hook = BondHook(bi, bj, tab)
+    scale = float(mass.sum() * sec.settle_gravity * h_fill)
+    sim, _, _ = T._sim(params, world, x, r, T._Rest(z0), sec.settle_gravity, dt, scale,
+                       measured=False, hooks=[hook])
+    steps = T._settle(sim, sec, dt, gravity, progress)
+    xs, rs = sim.by_id("x"), sim.by_id("r")
+    top = np.full(d.size, -np.inf)
+    np.maximum.at(top, owner, xs[:, 2] + rs)
+    keep_chip = top <= sec.h_bed
+    keep = keep_chip[owner]
+    new_id = -np.ones(r.size, dtype=np.int64)
+    new_id[keep] = np.arange(int(keep.sum()))
+    bk = keep[bi] & keep[bj]
+    bed = PK.Bed(x=xs[keep].copy(), r=rs[keep].copy(), n_inserted=int(d.size),
+                 settle_time_s=sim.time, settle_steps=steps, z_bottom=world.geom.z_bottom,
+                 seed=int(params.seed))
+    hook = BondHook(new_id[bi[bk]], new_id[bj[bk]], tab[bk])   # formed anew, unloaded
+    return bed, hook, int(keep_chip.sum())

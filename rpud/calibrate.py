@@ -1,0 +1,87 @@
+"""``rpud calibrate repose`` - fit chip-chip friction to a measured angle of repose (DESIGN.md s6).
+
+    rpud calibrate repose [CONFIG.toml] [--preset fast|paper] [--set KEY=VALUE ...]
+                          [--target 41.5] [--method rolling|static|nelder-mead]
+                          [--max-iter 8] [--tol 0.5] [--out FILE.toml] [--quiet]
+
+Each evaluation pours a heap (`chips.scenes.repose`, the `chips.repose` section of the config,
+the same packing seed every time) with trial chip-chip frictions and fits its angle
+(`chips.repose.repose_angle`); the search is `chips.repose.calibrate` (bracketing Illinois
+regula falsi on the rolling friction by default, bounded iterations). The result is written as
+a TOML fragment with the calibrated `chips.chip_chip.friction` / `.rolling_friction` and the
+search log as comments; merge it into a config file to use it.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+
+def add_parsers(subparsers) -> None:
+    p = subparsers.add_parser("calibrate", help="calibrate model parameters against measurements",
+                              description="Calibration commands (DESIGN.md s6).")
+    sub = p.add_subparsers(dest="calibrate", metavar="WHAT")
+    sp = sub.add_parser("repose", help="chip-chip friction from the angle of repose",
+                        description=__doc__.split("\n\n")[2] if __doc__ else None)
+    sp.add_argument("config", nargs="?", help="TOML config file")
+    sp.add_argument("--preset", choices=("fast", "paper"), help="fidelity preset")
+    sp.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="override one key (repeatable), e.g. --set chips.repose.n_chips=600")
+    sp.add_argument("--target", type=float, default=41.5, help="target angle (deg, default 41.5)")
+    sp.add_argument("--method", choices=("rolling", "static", "nelder-mead"), default="rolling",
+                    help="searched parameter: rolling friction (default), static friction, or both")
+    sp.add_argument("--max-iter", type=int, default=8, help="largest number of pours (default 8)")
+    sp.add_argument("--tol", type=float, default=0.5, help="stop within this many degrees")
+    sp.add_argument("--rolling-max", type=float, default=1.0,
+                    help="upper bound of the rolling friction search (default 1.0)")
+    sp.add_argument("--out", type=Path, default=Path("calibrate_repose.toml"),
+                    help="TOML fragment to write (default ./calibrate_repose.toml)")
+    sp.add_argument("--quiet", action="store_true", help="no progress line")
+
+
+def _chips_params(args):
+    from .config import resolve
+    from .stages import available, params_classes, presets
+    stages = available()
+    if "chips" not in stages:
+        raise ValueError("the chips stage is not built")
+    cfg = resolve(params_classes(stages), file=args.config, preset=args.preset, sets=args.sets,
+                  stage_presets=presets(stages))
+    return cfg.sections["chips"]
+
+
+def dispatch(args) -> int | None:
+    if getattr(args, "command", None) != "calibrate":
+        return None
+    if getattr(args, "calibrate", None) != "repose":
+        print("rpud calibrate: choose one of: repose", file=sys.stderr)
+        return 2
+    from .config import ConfigError
+    try:
+        params = _chips_params(args)
+        from chips import repose as RP
+        from chips.scenes import repose as scene
+        sec = getattr(params, "repose", None) or scene.Repose()
+
+        def progress(frac, msg):
+            if not args.quiet:
+                print(f"  [{frac * 100:5.1f} %] {msg}", file=sys.stderr, flush=True)
+
+        res = scene.calibrate(params, sec, args.target, method=args.method,
+                              max_iter=args.max_iter, tol_deg=args.tol,
+                              bounds={"rolling": (0.0, args.rolling_max)}, progress=progress)
+    except (ValueError, ConfigError) as exc:
+        print(f"rpud calibrate repose: {exc}", file=sys.stderr)
+        return 2
+    frag = RP.config_fragment(res, static_key="chips.chip_chip.friction",
+                              rolling_key="chips.chip_chip.rolling_friction")
+    log = "\n".join("# " + line for line in res.log_table().splitlines())
+    text = frag + "\n# search log\n" + log + "\n"
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text)
+    print(res.log_table())
+    print(f"{'converged' if res.converged else 'NOT converged'}: {res.message}")
+    print(f"angle {res.angle_deg:.3f} +- {res.sigma_deg:.3f} deg (target {res.target_deg}) at "
+          f"mu_s = {res.static_friction:.4g}, mu_r = {res.rolling_friction:.4g}")
+    print(f"wrote {args.out}")
+    return 0 if res.converged else 1
