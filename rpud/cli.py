@@ -135,7 +135,8 @@ def _print_summary(outcome, echo=print) -> None:
         echo(f"{name}{tag}: {s.get('fidelity', s.get('method', ''))}, {run_.wall_s:.3g} s")
         for k, v in s.items():
             if k in ("warnings", "wall_s", "cached", "coupled_to", "fidelity", "method") or \
-                    isinstance(v, (list, tuple)) or (isinstance(v, dict) and len(v) > 6):
+                    isinstance(v, (list, tuple)) or (isinstance(v, dict) and (
+                        len(v) > 6 or any(isinstance(x, (list, tuple, dict)) for x in v.values()))):
                 continue
             echo(f"    {k:28s} {_fmt_value(v)}")
         for w in s.get("warnings", []) or []:
