@@ -132,7 +132,7 @@ word-break:break-word}th{background:#eef}figure{margin:1rem 0;page-break-inside:
 img{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:.85rem;color:#555}
 .PASS{color:#060;font-weight:bold}.FAIL{color:#b00;font-weight:bold}.na{color:#777}
 .warn{background:#fff4e0;border-left:4px solid #e90;padding:.3rem .6rem;margin:.3rem 0}
-.kv td:first-child{font-family:monospace}
+.kv td:first-child{font-family:monospace;white-space:nowrap}
 """
 
 
@@ -183,7 +183,8 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
                      f"{' (reused from cache)' if s.get('cached') else ''}.</p>")
         rows = [[html.escape(k), _fmt(x)] for k, x in s.items()
                 if k not in ("warnings", "files", "coupled_to", "cached", "wall_s")
-                and not (isinstance(x, list) and len(x) > 8) and not isinstance(x, list)]
+                and not isinstance(x, list)
+                and not (isinstance(x, dict) and any(isinstance(v, (list, dict)) for v in x.values()))]
         parts.append(_table(["figure", "value"], rows, "kv"))
         for rel in s.get("files", []):
             p = run_dir / rel
