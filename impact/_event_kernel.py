@@ -402,7 +402,14 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
                 ts = 0
             else:
                 stop = 0
-            js[ev] = 1
+            # the released pair may sit slightly inside the tolerance it was stuck with: give
+            # it a tolerance >= 10 x its overlap, else a gap resting exactly on the threshold
+            # cannot be resolved (x + v h rounds to x at the finest steps: crawl)
+            gv = dot(GR[ev], x)
+            jn = 1
+            while jn < 4 and jtol(jn, js_tol) < -10.0 * gv:
+                jn += 1
+            js[ev] = jn
             ev_t[nev] = t
             ev_pair[nev] = ev
             ev_kind[nev] = E_RELEASE
