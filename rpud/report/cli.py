@@ -40,7 +40,7 @@ def _tradeoff(args: argparse.Namespace) -> int:
 
     from .. import tradeoff
     from . import sweeps  # noqa: F401  (registers the stages' sweeps)
-    folder = (args.out or Path("runs") / "tradeoff") / "tradeoff" if args.out else Path("runs") / "tradeoff"
+    folder = args.out / "tradeoff" if args.out else Path("runs") / "tradeoff"
     summary = tradeoff.run(args.stages or None, folder, quick=args.quick)
     if args.docs:
         docs = Path(__file__).resolve().parents[2] / "docs" / "img"
