@@ -5,9 +5,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 
 from .materials import Interaction, Material
+from .schema import _check_bounds, _f
 from .scenes.repose import Repose
 from .scenes.transport import Auger, Transport
 
@@ -15,30 +15,8 @@ SCENES = ["box_settle", "transport", "repose"]
 ROLLING = ["epsd2", "cdt", "off"]
 
 
-def _f(default, unit, doc, source="assumption", **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, "source": source, **bounds})
-
-
 def _sec(factory, doc):
     return field(default_factory=factory, metadata={"doc": doc})
-
-
-def _check_bounds(obj):
-    """Check the numeric bounds / choices of every field of a params dataclass."""
-    for name, f in obj.__dataclass_fields__.items():
-        md = f.metadata
-        val = getattr(obj, name)
-        if "choices" in md and val not in md["choices"]:
-            raise ValueError(f"{name} = {val!r}: allowed: {md['choices']}")
-        if isinstance(val, bool) or not isinstance(val, (int, float)):
-            continue
-        unit = md.get("unit", "")
-        if not np.isfinite(val):
-            raise ValueError(f"{name} = {val} {unit}: must be finite")
-        for key, ok, word in (("gt", lambda a, b: a > b, ">"), ("ge", lambda a, b: a >= b, ">="),
-                              ("lt", lambda a, b: a < b, "<"), ("le", lambda a, b: a <= b, "<=")):
-            if key in md and not ok(val, md[key]):
-                raise ValueError(f"{name} = {val} {unit}: allowed: {word} {md[key]}")
 
 
 @dataclass(frozen=True)

@@ -54,33 +54,14 @@ from ..engine import Simulation, Watchdog
 from ..kernels import auger_walls as ka
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import pair_table
+from ..schema import _check_bounds as _check
+from ..schema import _f
 from ..timestep import check_dt, rayleigh_time, time_step_limits
 from ..tool import AugerWall
 
 FIDELITIES = ["spheres", "clumps", "bonded"]
 PSD_KINDS = ["loguniform_mass", "lognormal_mass", "mono"]
 MAT_CHIP, MAT_STEEL, MAT_ROCK = 0, 1, 2
-
-
-def _f(default, unit, doc, source="assumption", **bounds):
-    return field(default=default, metadata={"unit": unit, "doc": doc, "source": source, **bounds})
-
-
-def _check(obj):
-    for name, f in obj.__dataclass_fields__.items():
-        md = f.metadata
-        val = getattr(obj, name)
-        if "choices" in md and val not in md["choices"]:
-            raise ValueError(f"{name} = {val!r}: allowed: {md['choices']}")
-        if isinstance(val, bool) or not isinstance(val, (int, float)):
-            continue
-        unit = md.get("unit", "")
-        if not math.isfinite(val):
-            raise ValueError(f"{name} = {val} {unit}: must be finite")
-        for key, ok, word in (("gt", lambda a, b: a > b, ">"), ("ge", lambda a, b: a >= b, ">="),
-                              ("lt", lambda a, b: a < b, "<"), ("le", lambda a, b: a <= b, "<=")):
-            if key in md and not ok(val, md[key]):
-                raise ValueError(f"{name} = {val} {unit}: allowed: {word} {md[key]}")
 
 
 @dataclass(frozen=True)
