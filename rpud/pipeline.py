@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import hashlib
+import json
 import logging
 import os
 import platform
@@ -199,7 +200,6 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
     if use_cache and cache_file.is_file() and meta_file.is_file():
         try:
             result = stage.result_cls.from_npz(cache_file)
-            import json
             wall = float(json.loads(meta_file.read_text()).get("wall_s", 0.0))
             cached = True
         except Exception as exc:  # noqa: BLE001 - a corrupt cache entry is rerun, never trusted

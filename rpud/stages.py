@@ -46,19 +46,14 @@ def _source(section: Any) -> str:
 
 
 def _coupled(stage: str, upstream: str, params: Any) -> bool:
-    if stage in ("impact",):
-        return _source(getattr(params, "drive", None)) == "coupled"
+    """Does ``stage`` take ``upstream``'s result? Only when the section holding its prescribed
+    inputs says ``source = "coupled"`` (chips: only the transport scene has a tool)."""
+    if stage == "impact":
+        return _source(params.drive) == "coupled"
     if stage == "rotary":
-        return _source(getattr(params, "base", None)) == "coupled"
+        return _source(params.base) == "coupled"
     if stage == "chips":
-        tool = getattr(params, "tool", None)
-        if tool is None:
-            return False
-        if getattr(params, "scene", "transport") != "transport":
-            return False
-        if upstream == "impact":
-            return getattr(tool, "motion_source", _source(tool)) == "coupled"
-        return getattr(tool, "speed_source", _source(tool)) == "coupled"
+        return params.scene == "transport" and _source(params.tool) == "coupled"
     return False
 
 
