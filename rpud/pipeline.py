@@ -221,9 +221,12 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
             try:
                 cache_file.parent.mkdir(parents=True, exist_ok=True)
                 result.to_npz(cache_file)
+                _store_artifacts(out_dir, cache_file.with_suffix(".files"))
                 atomic_write_json(meta_file, {"wall_s": wall, "stage": stage.name})
             except OSError as exc:
                 log.warning("%s: could not write the cache (%s)", stage.name, exc)
+    elif cached:
+        _restore_artifacts(cache_file.with_suffix(".files"), out_dir)
     result.to_npz(out_dir / "result.npz")
     files = list(result.export(out_dir) or [])
     log.info("%s: %s in %.3f s%s", stage.name, "reused from cache" if cached else "solved", wall,
@@ -231,6 +234,30 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
     for w in result.summary().get("warnings", []) or []:
         log.warning("%s: %s", stage.name, w)
     return StageRun(stage.name, result, key, wall, cached, files)
+
+
+def _store_artifacts(out_dir: Path, store: Path) -> None:
+    """Keep the folders a solve wrote into the run folder (e.g. chips' VTU ``frames/``) beside
+    the cache entry, so a cached stage result brings them into the next run folder too.
+    Copied to a temporary name and renamed: a half-copied store never stands as complete."""
+    dirs = [d for d in out_dir.iterdir() if d.is_dir()] if out_dir.is_dir() else []
+    if store.exists():
+        shutil.rmtree(store)
+    if not dirs:
+        return
+    tmp = store.with_name(store.name + f".tmp{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    for d in dirs:
+        shutil.copytree(d, tmp / d.name)
+    os.replace(tmp, store)
+
+
+def _restore_artifacts(store: Path, out_dir: Path) -> None:
+    if not store.is_dir():
+        return
+    for d in store.iterdir():
+        if d.is_dir() and not (out_dir / d.name).exists():
+            shutil.copytree(d, out_dir / d.name)
 
 
 def _summary(config: Config, stages: dict[str, Stage], done: dict[str, StageRun],

@@ -128,3 +128,30 @@ def test_only_pulls_in_coupled_upstream():
     assert pipeline.plan(st, cfg, ["impact"]) == ["impact"]
     with pytest.raises(pipeline.RunError, match="available stages"):
         pipeline.plan(st, cfg, ["chips"])
+
+
+@dataclass(frozen=True)
+class FrameParams:
+    n: int = 3
+    output_dir: str = ""
+
+
+def frame_solve(p, *, progress=None):
+    CALLS.append("frames")
+    from pathlib import Path
+    d = Path(p.output_dir) / "frames"
+    d.mkdir(parents=True)
+    for i in range(p.n):
+        (d / f"f{i}.vtu").write_text(f"frame {i}")
+    return ToyResult(float(p.n))
+
+
+def test_cached_result_brings_its_frames_into_the_new_run_folder(tmp_path):
+    st = {"chips": Stage("chips", _module("fr", FrameParams, frame_solve), (), lambda p, u: {})}
+    cfg = resolve({"chips": FrameParams})
+    pipeline.run(cfg, st, tmp_path / "a", echo=lambda *a: None)
+    out = pipeline.run(cfg, st, tmp_path / "b", echo=lambda *a: None)
+    assert CALLS == ["frames"] and out.stages["chips"].cached
+    got = sorted(f.name for f in (tmp_path / "b" / "chips" / "frames").iterdir())
+    assert got == ["f0.vtu", "f1.vtu", "f2.vtu"]
+    assert (tmp_path / "b" / "chips" / "frames" / "f2.vtu").read_text() == "frame 2"
