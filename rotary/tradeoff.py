@@ -129,7 +129,10 @@ def sweep(quick=False):
     kw = _time_kwargs(ref, p.drive)
     conv = run_time(**kw, steps_per_cycle=2048, t_end=0.05, check=False)["steady_omega_rad_s"]
     rows = [{"label": "averaged", "wall_s": wall_avg, "metric": "speed vs converged time run",
-             "error": abs(ref.averaged_speed_rad_s / conv - 1.0), "default": True}]
+             "error": abs(ref.averaged_speed_rad_s / conv - 1.0), "default": True,
+             "why": "its wall time is the whole stage solve (tip ellipse, the full torque-speed "
+                    "curve, the operating point), while each time row computes one speed at one "
+                    "load; a time-resolved curve costs one such run per load point"}]
     steps = (16, 64, 400) if quick else (8, 16, 32, 64, 128, 256, 400, 1024)
     for n in steps:
         t0 = _time.perf_counter()

@@ -2,32 +2,49 @@
 
 Each stage's fidelity sweep is a function of the stage package that *times real runs* and
 returns rows ``{"label", "wall_s", "error", "metric", "default"}`` (error relative to a
-converged or analytic reference the stage names). This module only runs them, finds the
-Pareto front (no other point is both faster and more accurate), and draws error against wall
-time on log axes with the default fidelity marked. Output: ``<stage>_tradeoff.png/.svg/.csv``
-and ``stability.json`` (each method's measured failure point).
+converged or analytic reference the stage names; ``metric`` says which). A row may carry
+``"why"``: the stage's reason for its default fidelity, shown when the default is not on the
+front (or a stage registers a ``reason(rows) -> {label: text}`` function). This module only
+runs them, times each sweep call itself (a sweep whose rows claim more wall time than the call
+took is flagged: those are not times measured in this call), finds the Pareto front per metric
+(no other point of the same metric is both faster and more accurate; errors of different metrics
+are not comparable), states for each default whether it lies on or near the front, and draws
+error against wall time on log axes. Output: ``<stage>_tradeoff.png/.svg/.csv``,
+``tradeoff.json`` (per stage: verdicts, timing check, files or the error of a sweep that raised)
+and ``stability.json`` (each method's measured failure point); both JSON files are merged with
+what the folder already holds, so sweeping one stage keeps the others' entries.
 """
 from __future__ import annotations
 
 import csv
+import datetime as _dt
 import importlib
 import io
 import json
 import math
+import time
 from pathlib import Path
 from typing import Callable
 
 from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
 
-# stage -> (module, function) returning tradeoff rows; and the stability rows.
+# stage -> (module, function) returning tradeoff rows; the stability rows; the default's reason.
 SWEEPS: dict[str, tuple[str, str]] = {}
 STABILITY: dict[str, tuple[str, str]] = {}
+REASONS: dict[str, tuple[str, str]] = {}
+
+SLACK = 2.0            # "near the front": within this factor of the front's time at its accuracy
+NO_REASON = "no reason given"
 
 
-def register(stage: str, module: str, func: str, stability: str | None = None) -> None:
+def register(stage: str, module: str, func: str, stability: str | None = None,
+             reason: str | None = None) -> None:
+    """Register ``module.func(quick=...) -> rows`` (and optional stability/reason functions)."""
     SWEEPS[stage] = (module, func)
     if stability:
         STABILITY[stage] = (module, stability)
+    if reason:
+        REASONS[stage] = (module, reason)
 
 
 def _load(spec: tuple[str, str]) -> Callable:
@@ -46,53 +63,150 @@ def available_sweeps() -> list[str]:
     return out
 
 
+def _metric(r: dict) -> str:
+    return str(r.get("metric") or "error")
+
+
+def _dominates(o: dict, r: dict) -> bool:
+    return (o["wall_s"] <= r["wall_s"] and o["error"] <= r["error"]
+            and (o["wall_s"] < r["wall_s"] or o["error"] < r["error"]))
+
+
 def pareto(rows: list[dict]) -> list[bool]:
-    """``True`` for rows that no other row beats in both wall time and error."""
-    flags = []
-    for r in rows:
-        dominated = any((o["wall_s"] <= r["wall_s"] and o["error"] <= r["error"]) and
-                        (o["wall_s"] < r["wall_s"] or o["error"] < r["error"]) for o in rows)
-        flags.append(not dominated)
-    return flags
+    """``True`` for rows that no other row of the same metric beats in both wall time and error."""
+    return [not any(_metric(o) == _metric(r) and _dominates(o, r) for o in rows) for r in rows]
 
 
-def chart(stage: str, rows: list[dict], folder: Path) -> list[Path]:
-    """Draw and save the chart and the CSV of one stage; returns the files."""
+def _point(r: dict) -> str:
+    return f"'{r['label']}' ({r['wall_s']:.3g} s, error {r['error']:.2g})"
+
+
+def _relation(r: dict, d: dict) -> str:
+    fast = "faster" if r["wall_s"] < d["wall_s"] else "as fast"
+    acc = "more accurate" if r["error"] < d["error"] else "as accurate"
+    return f"{fast} and {acc}"
+
+
+def verdicts(rows: list[dict], slack: float = SLACK) -> list[dict]:
+    """For each default row: is it on, near (within ``slack`` x in time) or off the front?
+
+    Returns dicts ``{"metric", "default", "status" ("on"|"near"|"off"|"no default"),
+    "dominated_by" [labels], "why" (the stage's reason or None), "text"}``; ``text`` says it in
+    plain words: which front points are faster and at least as accurate, and why the stage keeps
+    its default (or, visibly, that it gave no reason).
+    """
+    front = pareto(rows)
+    defaults = [r for r in rows if _truthy(r.get("default"))]
+    if not defaults:
+        return [{"metric": None, "default": None, "status": "no default", "dominated_by": [],
+                 "why": None, "text": "No point of this sweep is marked as the default fidelity, "
+                                      "so there is no default to place on the front."}]
+    out = []
+    for d in defaults:
+        m = _metric(d)
+        same = [(r, f) for r, f in zip(rows, front) if _metric(r) == m]
+        on = any(r is d and f for r, f in same)
+        beat = sorted((r for r, f in same if f and _dominates(r, d)), key=lambda r: r["wall_s"])
+        why = str(d["why"]).strip().rstrip(".") if d.get("why") not in (None, "") else None
+        head = f"Default {_point(d)} [{m}]"
+        if on:
+            status, text = "on", f"{head} is on the Pareto front: no other point is both faster and more accurate."
+            if d["error"] == 0:
+                text += " (It is this metric's reference itself: error 0 by definition, so this says nothing about its accuracy.)"
+        else:
+            acc = [r for r, f in same if f and r["error"] <= d["error"]]
+            near = bool(acc) and min(r["wall_s"] for r in acc) * slack >= d["wall_s"]
+            status = "near" if near else "off"
+            where = (f"is near the Pareto front (not on it, but within {slack:g}x of the front's "
+                     "time at its accuracy)" if near else "is off the Pareto front")
+            text = (f"{head} {where}: " + "; ".join(f"{_point(r)} is {_relation(r, d)}" for r in beat[:3])
+                    + ". Why the default is kept: " + (why or NO_REASON) + ".")
+        out.append({"metric": m, "default": d["label"], "status": status,
+                    "dominated_by": [r["label"] for r in beat], "why": why, "text": text})
+    return out
+
+
+def default_on_front(rows: list[dict], slack: float = SLACK) -> tuple[bool, str]:
+    """Are all defaults on or near the front? With the verdicts in words."""
+    v = verdicts(rows, slack)
+    return all(x["status"] in ("on", "near") for x in v), " ".join(x["text"] for x in v)
+
+
+def _truthy(v) -> bool:
+    """``default`` as given by a stage (bool, numpy bool) or read back from the CSV ("True")."""
+    if isinstance(v, str):
+        return v.strip().lower() in ("true", "1", "yes")
+    return bool(v) if v is not None else False
+
+
+def load_rows(csv_file: Path) -> list[dict]:
+    """The rows of a ``<stage>_tradeoff.csv`` back as dicts (floats and booleans restored)."""
+    rows = []
+    with open(csv_file, newline="") as fh:
+        for r in csv.DictReader(fh):
+            r = dict(r)
+            r["wall_s"], r["error"] = float(r["wall_s"]), float(r["error"])
+            r["default"] = _truthy(r.get("default"))
+            r["pareto"] = _truthy(r.get("pareto"))
+            if not r.get("why"):
+                r.pop("why", None)
+            rows.append(r)
+    return rows
+
+
+def figure(stage: str, rows: list[dict]):
+    """The chart as a matplotlib figure (one marker and one dashed front per metric)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    folder.mkdir(parents=True, exist_ok=True)
     front = pareto(rows)
     floor = min((r["error"] for r in rows if r["error"] > 0), default=1e-16) / 10
-    fig, ax = plt.subplots(figsize=(7.5, 5))
-    metrics = sorted({r.get("metric", "error") for r in rows})
+    fig, ax = plt.subplots(figsize=(8, 6))
+    metrics = list(dict.fromkeys(_metric(r) for r in rows))
     markers = "osD^v<>p*h"
     for mi, metric in enumerate(metrics):
-        sel = [(r, f) for r, f in zip(rows, front) if r.get("metric", "error") == metric]
-        ax.scatter([r["wall_s"] for r, _ in sel], [max(r["error"], floor) for r, _ in sel],
-                   marker=markers[mi % len(markers)], label=metric, zorder=3)
+        sel = [(r, f) for r, f in zip(rows, front) if _metric(r) == metric]
+        sc = ax.scatter([r["wall_s"] for r, _ in sel], [max(r["error"], floor) for r, _ in sel],
+                        marker=markers[mi % len(markers)], label=metric, zorder=3)
         for r, _ in sel:
-            ax.annotate(r["label"], (r["wall_s"], max(r["error"], floor)), fontsize=7,
+            ax.annotate(r["label"] + (" (=0)" if r["error"] <= 0 else ""),
+                        (r["wall_s"], max(r["error"], floor)), fontsize=7,
                         xytext=(4, 3), textcoords="offset points")
-    pf = sorted([r for r, f in zip(rows, front) if f], key=lambda r: r["wall_s"])
-    if pf:
-        ax.step([r["wall_s"] for r in pf], [max(r["error"], floor) for r in pf], where="post",
-                color="0.5", lw=1, ls="--", label="Pareto front", zorder=2)
+        pf = sorted([r for r, f in sel if f], key=lambda r: r["wall_s"])
+        if len(pf) > 1:
+            ax.step([r["wall_s"] for r in pf], [max(r["error"], floor) for r in pf], where="post",
+                    color=sc.get_facecolor()[0], lw=1, ls="--", zorder=2,
+                    label="Pareto front" if len(metrics) == 1 else f"Pareto front ({metric})")
     for r in rows:
-        if r.get("default"):
+        if _truthy(r.get("default")):
             ax.scatter([r["wall_s"]], [max(r["error"], floor)], s=180, facecolors="none",
                        edgecolors="red", lw=2, zorder=4, label="default")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("wall time per run [s] (measured)")
-    ax.set_ylabel("relative error vs reference")
+    ax.set_ylabel("relative error vs reference [-]")
+    if any(r["error"] <= 0 for r in rows):
+        ax.text(0.01, 0.01, f"error 0 (the reference itself) drawn at {floor:.1g}",
+                transform=ax.transAxes, fontsize=7, color="0.4")
     ax.set_title(f"{stage}: speed against accuracy")
     ax.grid(True, which="both", alpha=0.3)
     handles, labels = ax.get_legend_handles_labels()
     uniq = dict(zip(labels, handles))
-    ax.legend(uniq.values(), uniq.keys(), fontsize=8)
+    # below the axes: inside, the legend hid points of the busier charts
+    ax.legend(uniq.values(), uniq.keys(), fontsize=7, loc="upper center", ncol=2,
+              bbox_to_anchor=(0.5, -0.13), frameon=False)
     fig.tight_layout()
+    return fig
+
+
+def chart(stage: str, rows: list[dict], folder: Path) -> list[Path]:
+    """Draw and save the chart and the CSV of one stage; returns the files."""
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    front = pareto(rows)
+    fig = figure(stage, rows)
     files = []
     for ext in ("png", "svg"):
         buf = io.BytesIO()
@@ -110,44 +224,103 @@ def chart(stage: str, rows: list[dict], folder: Path) -> list[Path]:
     return files
 
 
-def default_on_front(rows: list[dict], slack: float = 2.0) -> tuple[bool, str]:
-    """Is the default on (or within ``slack`` x in time of) the Pareto front? With the reason."""
-    front = [r for r, f in zip(rows, pareto(rows)) if f]
-    defaults = [r for r in rows if r.get("default")]
-    if not defaults:
-        return False, "no default fidelity among the points"
-    d = defaults[0]
-    if any(r is d for r in front):
-        return True, f"default {d['label']!r} is on the Pareto front"
-    better = [r for r in front if r["error"] <= d["error"]]
-    if better and min(r["wall_s"] for r in better) * slack >= d["wall_s"]:
-        return True, f"default {d['label']!r} is within {slack:g}x of the front's time at its accuracy"
-    return False, (f"default {d['label']!r} is off the front: "
-                   + ", ".join(f"{r['label']} ({r['wall_s']:.3g} s, {r['error']:.2g})" for r in better[:3])
-                   + " is faster at equal or better accuracy")
+def _check_rows(stage: str, rows: list[dict]) -> None:
+    if not rows:
+        raise ValueError(f"{stage}: the sweep returned no rows")
+    for r in rows:
+        missing = {"label", "wall_s", "error"} - set(r)
+        if missing:
+            raise ValueError(f"{stage}: row {r!r} lacks {', '.join(sorted(missing))}")
+        if not (math.isfinite(r["wall_s"]) and r["wall_s"] > 0):
+            raise ValueError(f"{stage}: row {r['label']!r} has no measured wall time "
+                             f"(wall_s = {r['wall_s']!r}; allowed: finite > 0)")
+        if not (math.isfinite(r["error"]) and r["error"] >= 0):
+            raise ValueError(f"{stage}: row {r['label']!r} error = {r['error']!r}; allowed: finite >= 0")
+
+
+def timing_check(rows: list[dict], call_wall_s: float) -> str | None:
+    """The rows' wall times must fit inside the measured wall time of the sweep call."""
+    claimed = sum(r["wall_s"] for r in rows)
+    if claimed > call_wall_s * (1 + 1e-3) + 1e-4:
+        return (f"the rows claim {claimed:.3g} s of wall time in total but the sweep call took "
+                f"only {call_wall_s:.3g} s: these points are not times measured in this call "
+                "(constants or cached numbers), unless the sweep ran its points in parallel")
+    return None
+
+
+def _error_text(exc: BaseException) -> str:
+    return f"{type(exc).__name__}: {exc}"
+
+
+def _read_json(path: Path, empty):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return empty
 
 
 def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=print) -> dict:
+    """Sweep ``stages`` (default: all registered); a stage whose sweep raises is recorded with
+    its error (and the others still run). Returns this call's ``tradeoff.json`` entries."""
     todo = stages or available_sweeps()
-    summary: dict = {}
-    stability_rows: list[dict] = []
     for stage in todo:
         if stage not in SWEEPS:
             raise ValueError(f"no tradeoff sweep for stage {stage!r}; available: {', '.join(available_sweeps())}")
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    summary: dict = {}
+    stability_rows: list[dict] = []
+    for stage in todo:
         echo(f"[tradeoff] {stage} ...")
-        rows = [dict(r) for r in _load(SWEEPS[stage])(quick=quick)]
-        for r in rows:
-            if not (math.isfinite(r["wall_s"]) and r["wall_s"] > 0):
-                raise ValueError(f"{stage}: row {r['label']!r} has no measured wall time")
-        files = chart(stage, rows, folder)
-        ok, why = default_on_front(rows)
-        summary[stage] = {"points": len(rows), "default_on_front": ok, "why": why,
-                          "files": [str(f) for f in files]}
-        echo(f"    {len(rows)} points; {why}")
+        info: dict = {"measured_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+                      "quick": quick, "warnings": []}
+        t0 = time.perf_counter()
+        try:
+            rows = [dict(r) for r in _load(SWEEPS[stage])(quick=quick)]
+            info["sweep_wall_s"] = time.perf_counter() - t0
+            _check_rows(stage, rows)
+        except Exception as exc:  # noqa: BLE001 - a failed sweep is reported, the others still run
+            info.update(error=_error_text(exc), sweep_wall_s=time.perf_counter() - t0)
+            summary[stage] = info
+            echo(f"    FAILED: {info['error']}")
+        else:
+            if stage in REASONS:
+                reasons = _load(REASONS[stage])(rows) or {}
+                for r in rows:
+                    if _truthy(r.get("default")) and not r.get("why") and reasons.get(r["label"]):
+                        r["why"] = reasons[r["label"]]
+            info["rows_wall_sum_s"] = sum(r["wall_s"] for r in rows)
+            bad = timing_check(rows, info["sweep_wall_s"])
+            if bad:
+                info["warnings"].append(bad)
+                echo(f"    WARNING: {bad}")
+            files = chart(stage, rows, folder)
+            v = verdicts(rows)
+            info.update(points=len(rows), verdicts=v,
+                        default_on_front=all(x["status"] in ("on", "near") for x in v),
+                        files=[str(f) for f in files])
+            summary[stage] = info
+            echo(f"    {len(rows)} points in {info['sweep_wall_s']:.3g} s "
+                 f"({info['rows_wall_sum_s']:.3g} s of it in the charted runs)")
+            for x in v:
+                echo(f"    {x['text']}")
         if stage in STABILITY:
-            for r in _load(STABILITY[stage])(quick=quick):
-                stability_rows.append({"stage": stage, **r})
-    if stability_rows:
-        atomic_write_json(folder / "stability.json", stability_rows)
-    atomic_write_text(folder / "tradeoff.json", json.dumps(summary, indent=2))
+            try:
+                for r in _load(STABILITY[stage])(quick=quick):
+                    stability_rows.append({"stage": stage, **r})
+            except Exception as exc:  # noqa: BLE001
+                stability_rows.append({"stage": stage, "method": "(stability run)",
+                                       "what": "the failure-point search raised",
+                                       "error": _error_text(exc)})
+                echo(f"    stability FAILED: {_error_text(exc)}")
+        else:
+            stability_rows.append({"stage": stage, "method": "-", "what": "not measured",
+                                   "behaviour": "the stage registers no failure-point function"})
+    old = [r for r in _read_json(folder / "stability.json", [])
+           if isinstance(r, dict) and r.get("stage") not in todo]
+    atomic_write_json(folder / "stability.json", old + stability_rows)
+    merged = _read_json(folder / "tradeoff.json", {})
+    merged = {k: v for k, v in merged.items() if isinstance(v, dict)} if isinstance(merged, dict) else {}
+    merged.update(summary)
+    atomic_write_json(folder / "tradeoff.json", merged)
     return summary

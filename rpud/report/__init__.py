@@ -1,10 +1,15 @@
 """Design-review report of a run folder: one self-contained ``report.html`` and a ``report.pdf``.
 
 Everything comes from the run folder (``summary.json``, ``config.toml``, the stage folders'
-exported figures), so ``rpud report RUN_DIR`` can rebuild it at any time. Sections:
-cover (design, date, config hash, versions, command), requirements (pass/fail of the
-``targets`` section), one section per stage (key figures, its key numbers, the fidelity used),
-speed-vs-accuracy charts, stability limits, assumptions with sources, warnings.
+exported figures, ``tradeoff/`` when ``rpud tradeoff --out RUN_DIR`` measured it), so
+``rpud report RUN_DIR`` can rebuild it at any time. Sections: cover (design, date, config hash,
+versions, command), requirements (pass/fail of the ``targets`` section), one section per stage
+(key numbers with units read from the key names, its figures, a visible "figure missing" note
+for each key figure of ``EXPECTED_FIGURES`` it did not export, the fidelity used),
+speed-vs-accuracy per stage (chart, the verdict on the default fidelity in words - on, near or
+off the Pareto front, what beats it and the stage's reason or "no reason given" - recomputed from
+the chart's CSV; the error text of a sweep that raised), stability limits (one row per tested
+failure point), assumptions with sources, warnings.
 
 The PDF is printed from the same HTML by headless Chromium when it is installed (the report
 says so); otherwise matplotlib lays the same content out page by page.
@@ -26,6 +31,7 @@ from typing import Any
 from ..config import ConfigError, Targets, assumptions, resolve, to_dict
 from ..io import atomic_write_bytes, atomic_write_text
 from ..stages import available, params_classes
+from ..tradeoff import NO_REASON, load_rows, verdicts
 
 STAGE_TITLES = {
     "transducer": "Transducer (piezoelectric stack)",
@@ -43,11 +49,38 @@ FIGURE_CAPTIONS = {
     "tool_displacement": "Tool displacement z_tool(t) passed to the chip stage.",
     "torque_speed": "Torque-speed curve of the friction drive with the operating point.",
     "ellipse": "Tip ellipse of the V-oscillator.",
-    "k_re": "Chip removal fraction K_re(t).",
-    "trajectory": "Trajectory of selected chips.",
+    "k_re": "Chip removal fraction K_re(t): mass fraction of the chips above the hole bottom z_d.",
+    "trajector": "Trajectories of selected chips.",
     "tradeoff": "Speed against accuracy: error vs wall time over the stage's fidelity knobs.",
 }
 
+
+# The key figures DESIGN.md s9 / issue 9 ask of each stage (file-name stem fragment, what).
+# A stage that ran without exporting one gets a visible "figure missing" note.
+EXPECTED_FIGURES = {
+    "transducer": [("admittance", "admittance and phase with f_r/f_a marked"),
+                   ("mode", "working mode shape")],
+    "impact": [("raster", "impact event raster"), ("interval", "histogram of impact intervals"),
+               ("tool_displacement", "tool displacement")],
+    "rotary": [("torque_speed", "torque-speed curve with the operating point")],
+    "chips": [("k_re", "K_re(t)"), ("trajector", "a chip trajectory")],
+}
+STAGE_NOTES = {
+    "chips": "The comparison of K_re(t) over tool motions (sinusoid, measured impact history, "
+             "...) is a study: <code>rpud study motions</code> draws it; a single run has one motion.",
+}
+
+# Unit of a summary key from its name (architecture.md: SI, unit in the key name); longest first.
+KEY_UNITS = (("_n_per_m", "N/m"), ("_m_per_v", "m/V"), ("_m_per_s", "m/s"), ("_per_s", "1/s"),
+             ("_m_s2", "m/s^2"), ("_rad_s", "rad/s"), ("_m_s", "m/s"), ("_n_s", "N s"),
+             ("_nm", "N m"), ("_hz", "Hz"), ("_rpm", "r/min"), ("_deg", "deg"), ("_rad", "rad"),
+             ("_ohm", "ohm"), ("_kg", "kg"), ("_pa", "Pa"), ("_m", "m"), ("_s", "s"), ("_v", "V"),
+             ("_a", "A"), ("_w", "W"), ("_j", "J"), ("_n", "N"), ("_f", "F"), ("_h", "H"))
+
+
+def key_unit(key: str) -> str:
+    k = key.lower()
+    return next((u for suf, u in KEY_UNITS if k.endswith(suf)), "")
 
 @dataclass(frozen=True)
 class Requirement:
@@ -106,11 +139,26 @@ def _caption(path: Path) -> str:
 
 
 def _fmt(v: Any) -> str:
+    if v is None:
+        return '<span class="na">n/a</span>'
     if isinstance(v, float):
         return f"{v:.6g}"
     if isinstance(v, dict):
         return ", ".join(f"{k} = {_fmt(x)}" for k, x in v.items())
     return html.escape(str(v))
+
+
+def _quantity(key: str, v: Any) -> str:
+    """``contact_period_s = 2.3e-05`` -> ``contact period = 2.3e-05 s`` (unit from the key name)."""
+    suf = next((suf for suf, _ in KEY_UNITS if key.lower().endswith(suf)), "") \
+        if isinstance(v, (int, float)) and not isinstance(v, bool) else ""
+    unit, name = (key_unit(key), key[:-len(suf)]) if suf else ("", key)
+    return f"{html.escape(name.replace('_', ' '))} = {_fmt(v)}" + (f" {html.escape(unit)}" if unit else "")
+
+
+def _breakable(key: str) -> str:
+    """A dotted key that may wrap after '.' and '_' only (not letter by letter)."""
+    return html.escape(key).replace(".", ".<wbr>").replace("_", "_<wbr>")
 
 
 def _table(header: list[str] | None, rows: list[list[str]], cls: str = "") -> str:
@@ -132,7 +180,15 @@ word-break:break-word}th{background:#eef}figure{margin:1rem 0;page-break-inside:
 img{max-width:100%;height:auto;border:1px solid #ddd}figcaption{font-size:.85rem;color:#555}
 .PASS{color:#060;font-weight:bold}.FAIL{color:#b00;font-weight:bold}.na{color:#777}
 .warn{background:#fff4e0;border-left:4px solid #e90;padding:.3rem .6rem;margin:.3rem 0}
-.kv td:first-child{font-family:monospace;white-space:nowrap}
+.kv td:first-child{font-family:monospace;white-space:nowrap}.kv td:nth-child(3),.kv th{white-space:nowrap}
+h2,h3{break-after:avoid;page-break-after:avoid}
+.assume td{word-break:normal;overflow-wrap:normal}.assume td:nth-child(1){min-width:11rem}
+.assume td:nth-child(2),.assume td:nth-child(3){white-space:nowrap}
+.verdict li{margin:.25rem 0}.on{color:#060}.off{color:#b00}.near{color:#960}
+.noreason{background:#fdd;color:#900;font-weight:bold;padding:0 .2rem}.note{font-size:.9rem;color:#444}
+h3{font-size:1.1rem;margin-top:1.4rem}
+.stab td{word-break:normal;overflow-wrap:anywhere}.stab td:nth-child(1){white-space:nowrap}
+.stab td:nth-child(2){min-width:7rem}
 """
 
 
@@ -180,26 +236,37 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
         extra = f" (coupled to {', '.join(s.get('coupled_to', []))})" if s.get("coupled_to") else " (inputs prescribed)"
         parts.append(f"<p>Fidelity/method: <b>{html.escape(str(how))}</b>{html.escape(extra)}; "
                      f"wall time {float(s.get('wall_s', float('nan'))):.3g} s"
-                     f"{' (reused from cache)' if s.get('cached') else ''}.</p>")
-        rows = [[html.escape(k), _fmt(x)] for k, x in s.items()
+                     f"{' (reused from cache)' if s.get('cached') else ''}. How this fidelity compares "
+                     f"with the others: <a href='#tradeoff-{name}'>speed against accuracy</a>.</p>")
+        rows = [[html.escape(k), _fmt(x), html.escape(key_unit(k)) if isinstance(x, (int, float)) else ""]
+                for k, x in s.items()
                 if k not in ("warnings", "files", "coupled_to", "cached", "wall_s")
                 and not isinstance(x, list)
                 and not (isinstance(x, dict) and any(isinstance(v, (list, dict)) for v in x.values()))]
-        parts.append(_table(["figure", "value"], rows, "kv"))
+        parts.append(_table(["key figure", "value", "unit"], rows, "kv"))
+        shown = []
         for rel in s.get("files", []):
             p = run_dir / rel
             if p.suffix.lower() in (".png", ".svg") and p.is_file():
                 figures.append(p)
+                shown.append(p.stem.lower())
                 parts.append(f"<figure>{_img_tag(p, p.stem)}<figcaption>{html.escape(_caption(p))}"
                              f" <code>{html.escape(rel)}</code></figcaption></figure>")
+        for frag, what in EXPECTED_FIGURES.get(name, []):
+            if not any(frag in stem for stem in shown):
+                parts.append(f'<div class="warn missing">Figure missing: {html.escape(what)} - the '
+                             f'{html.escape(name)} stage exported no figure for it in this run '
+                             f'(no file name containing <code>{html.escape(frag)}</code>).</div>')
+        if name in STAGE_NOTES:
+            parts.append(f"<p class='note'>{STAGE_NOTES[name]}</p>")
 
-    parts.append(_tradeoff_section(run_dir, figures))
+    parts.append(_tradeoff_section(run_dir, figures, summary))
     parts.append(_stability_section(run_dir))
     parts.append("<h2 id='assumptions'>Assumptions and sources</h2>")
     if cfg is not None:
-        rows = [[f"<code>{html.escape(a['key'])}</code>", _fmt(a["value"]), html.escape(a["unit"]),
+        rows = [[f"<code>{_breakable(a['key'])}</code>", _fmt(a["value"]), html.escape(a["unit"]),
                  html.escape(a["doc"]), html.escape(a["source"])] for a in assumptions(cfg)]
-        parts.append(_table(["key", "value", "unit", "meaning", "source"], rows) if rows
+        parts.append(_table(["key", "value", "unit", "meaning", "source"], rows, "assume") if rows
                      else "<p>No key is labelled as an assumption.</p>")
     parts.append("<h2 id='warnings'>Warnings raised during the run</h2>")
     warns = summary.get("warnings", [])
@@ -211,21 +278,98 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
     return doc, figures
 
 
-def _tradeoff_section(run_dir: Path, figures: list[Path]) -> str:
+def _stage_order(names) -> list[str]:
+    names = list(dict.fromkeys(names))
+    return [n for n in STAGE_TITLES if n in names] + [n for n in names if n not in STAGE_TITLES]
+
+
+def _read_json(path: Path, empty):
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return empty
+
+
+DOCS_IMG = Path(__file__).resolve().parents[2] / "docs" / "img"
+
+
+def _charts(folder: Path) -> dict[str, Path]:
+    return {p.name[:-len("_tradeoff.png")]: p for p in sorted(folder.glob("*_tradeoff.png"))} \
+        if folder.is_dir() else {}
+
+
+def _verdict_html(v: dict) -> str:
+    text = html.escape(v["text"])
+    if v.get("status") in ("near", "off") and not v.get("why"):
+        text = text.replace(html.escape(NO_REASON), f'<span class="noreason">{html.escape(NO_REASON)}</span>')
+    cls = {"on": "on", "near": "near", "off": "off"}.get(v.get("status"), "na")
+    return f'<li class="{cls}">{text}</li>'
+
+
+def _tradeoff_section(run_dir: Path, figures: list[Path], summary: dict | None = None) -> str:
+    """Per stage: the chart, the verdict on the default fidelity in words (from the chart's
+    CSV, so a rebuilt report says the same), the measurement's timing, the fidelity this run
+    used; a stage whose sweep raised shows the error instead."""
+    summary = summary or {}
     out = ["<h2 id='tradeoff'>Speed against accuracy</h2>"]
-    found = sorted((run_dir / "tradeoff").glob("*.png")) if (run_dir / "tradeoff").is_dir() else []
-    if not found:
-        docs_img = Path(__file__).resolve().parents[2] / "docs" / "img"
-        found = sorted(docs_img.glob("*tradeoff*.png")) if docs_img.is_dir() else []
-        if found:
-            out.append("<p>Charts from the project documentation (<code>docs/img</code>); "
-                       "run <code>rpud tradeoff --out RUN_DIR</code> to measure them on this machine.</p>")
-    if not found:
-        out.append("<p>No speed-vs-accuracy chart available: run <code>rpud tradeoff</code>.</p>")
-    for p in found:
-        figures.append(p)
-        out.append(f"<figure>{_img_tag(p, p.stem)}<figcaption>{html.escape(_caption(p))} "
-                   f"<code>{html.escape(p.name)}</code></figcaption></figure>")
+    own_dir = run_dir / "tradeoff"
+    info_all = _read_json(own_dir / "tradeoff.json", {})
+    info_all = info_all if isinstance(info_all, dict) else {}
+    own, docs = _charts(own_dir), _charts(DOCS_IMG)
+    stages = _stage_order([*info_all, *own, *docs, *summary.get("stages_run", [])])
+    if not own:
+        out.append("<p>No sweep was measured in this run folder: the charts below come from the project "
+                   "documentation (<code>docs/img</code>). <code>rpud tradeoff --out RUN_DIR</code> then "
+                   "<code>rpud report RUN_DIR</code> measures them on this machine and adds the verdicts.</p>")
+    if not stages:
+        out.append("<p>No speed-vs-accuracy chart available: run <code>rpud tradeoff --out RUN_DIR</code>.</p>")
+    for stage in stages:
+        info = info_all.get(stage, {}) if isinstance(info_all.get(stage), dict) else {}
+        out.append(f"<h3 id='tradeoff-{html.escape(stage)}'>{html.escape(STAGE_TITLES.get(stage, stage))}</h3>")
+        if info.get("error"):
+            out.append(f'<div class="warn">The {html.escape(stage)} sweep raised an error, so there is no '
+                       f'chart or verdict from this measurement ({html.escape(str(info.get("measured_utc", "")))}): '
+                       f'<code>{html.escape(str(info["error"]))}</code></div>')
+        elif stage not in own and stage not in docs:
+            out.append(f"<p class='na'>No speed-vs-accuracy chart for this stage (neither in this run "
+                       f"folder nor in docs/img): <code>rpud tradeoff {html.escape(stage)} --out RUN_DIR</code> "
+                       "measures it once the stage registers a sweep (<code>rpud/report/sweeps.py</code>).</p>")
+        else:
+            folder = own_dir if stage in own else DOCS_IMG
+            if stage not in own and own:
+                out.append("<p class='note'>Not swept in this run folder; chart from <code>docs/img</code>.</p>")
+            charts = own if stage in own else docs
+            p = charts[stage]
+            figures.append(p)
+            out.append(f"<figure>{_img_tag(p, p.stem)}<figcaption>{html.escape(_caption(p))} "
+                       f"<code>{html.escape(p.name)}</code></figcaption></figure>")
+            csv_file = folder / f"{stage}_tradeoff.csv"
+            if csv_file.is_file():
+                try:
+                    vs = verdicts(load_rows(csv_file))
+                    out.append("<p>Is the default fidelity on the Pareto front (no point both faster and "
+                               "more accurate)?</p><ul class='verdict'>"
+                               + "".join(_verdict_html(v) for v in vs) + "</ul>")
+                except (KeyError, ValueError) as exc:
+                    out.append(f'<div class="warn">Verdict not available: {html.escape(csv_file.name)} '
+                               f'is unreadable ({html.escape(str(exc))}).</div>')
+            else:
+                out.append(f'<p class="na">Verdict on the default not available: no data file '
+                           f'<code>{html.escape(stage)}_tradeoff.csv</code> next to this chart (drawn by '
+                           f'the stage\'s benchmark); <code>rpud tradeoff {html.escape(stage)} --out RUN_DIR</code> '
+                           'measures it.</p>')
+        if info.get("sweep_wall_s") is not None and not info.get("error"):
+            out.append(f"<p class='note'>Measured {html.escape(str(info.get('measured_utc', '?')))}"
+                       f"{' with --quick (fewer, cheaper points)' if info.get('quick') else ''}: "
+                       f"{info.get('points', '?')} points; the sweep call took {float(info['sweep_wall_s']):.3g} s, "
+                       f"{float(info.get('rows_wall_sum_s', float('nan'))):.3g} s of it in the charted runs "
+                       "(the rest: reference runs and JIT warm-up).</p>")
+        for w in info.get("warnings", []):
+            out.append(f'<div class="warn">{html.escape(str(w))}</div>')
+        used = summary.get(stage, {})
+        if isinstance(used, dict) and (used.get("fidelity") or used.get("method")):
+            how = ", ".join(str(used[k]) for k in ("fidelity", "method") if used.get(k))
+            out.append(f"<p>This run used <b>{html.escape(how)}</b>.</p>")
     return "".join(out)
 
 
@@ -233,20 +377,31 @@ def _stability_section(run_dir: Path) -> str:
     out = ["<h2 id='stability'>Stability: where each method fails</h2>"]
     f = run_dir / "tradeoff" / "stability.json"
     if not f.is_file():
-        out.append("<p>Not measured for this run: <code>rpud tradeoff</code> finds and records each "
-                   "method's failure point.</p>")
+        out.append("<p>Not measured for this run: <code>rpud tradeoff --out RUN_DIR</code> finds and records "
+                   "each method's failure point (see also each stage's page in <code>docs/</code>).</p>")
         return "".join(out)
-    rows = json.loads(f.read_text())
-    named = ("stage", "method", "what", "failure", "limit", "behaviour")
+    rows = _read_json(f, None)
+    if not isinstance(rows, list):
+        out.append(f'<div class="warn">{html.escape(str(f))} is unreadable.</div>')
+        return "".join(out)
+    rows = [r for r in rows if isinstance(r, dict)]
+    order = _stage_order(r.get("stage", "") for r in rows)
+    rows.sort(key=lambda r: order.index(r.get("stage", "")))
+    named = ("stage", "method", "what", "failure", "limit", "behaviour", "error")
 
     def measured(r: dict) -> str:
         if r.get("limit") is not None:
             return _fmt(r["limit"])
-        return "; ".join(f"{k.replace('_', ' ')} = {_fmt(v)}" for k, v in r.items()
-                         if k not in named and not isinstance(v, (list, dict)))
+        return "; ".join(_quantity(k, v) for k, v in r.items()
+                         if k not in named and not isinstance(v, (list, dict))) or _fmt(None)
+
+    def how(r: dict) -> str:
+        if r.get("error"):
+            return f'<span class="FAIL">raised:</span> <code>{html.escape(str(r["error"]))}</code>'
+        return _fmt(r["behaviour"]) if r.get("behaviour") else '<span class="na">not stated by the stage</span>'
     out.append(_table(["stage", "method", "failure point", "measured limit", "how it fails"],
                       [[_fmt(r.get("stage")), _fmt(r.get("method")), _fmt(r.get("what", r.get("failure"))),
-                        measured(r), _fmt(r.get("behaviour", ""))] for r in rows]))
+                        measured(r), how(r)] for r in rows], "stab"))
     return "".join(out)
 
 

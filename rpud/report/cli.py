@@ -41,12 +41,17 @@ def _tradeoff(args: argparse.Namespace) -> int:
     from .. import tradeoff
     from . import sweeps  # noqa: F401  (registers the stages' sweeps)
     folder = args.out / "tradeoff" if args.out else Path("runs") / "tradeoff"
-    summary = tradeoff.run(args.stages or None, folder, quick=args.quick)
+    summary = tradeoff.run(args.stages or None, folder, quick=args.quick)  # prints the verdicts
     if args.docs:
         docs = Path(__file__).resolve().parents[2] / "docs" / "img"
         docs.mkdir(parents=True, exist_ok=True)
         for stage, info in summary.items():
-            for f in info["files"]:
+            for f in info.get("files", []):
                 shutil.copy(f, docs / Path(f).name)
     print(f"tradeoff charts: {folder.resolve()}")
+    failed = [s for s, info in summary.items() if info.get("error")]
+    if failed:
+        print(f"tradeoff: the sweep of {', '.join(failed)} raised (recorded in tradeoff.json; "
+              "the report shows the error)")
+        return 1
     return 0

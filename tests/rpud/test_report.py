@@ -95,3 +95,85 @@ def test_report_renders_in_a_real_browser(tmp_path):
                     f"--screenshot={shot}", html_file.as_uri()], capture_output=True, timeout=120)
     assert shot.is_file() and shot.stat().st_size > 5000
     shutil.copy(shot, tmp_path / "kept.png")
+
+
+# --- speed against accuracy in the report: verdicts in words, failed sweeps, stability rows ---
+
+def off_front_sweep(quick=False):
+    """Toy stage: the default 'slow' is beaten by 'fast' and says why it is kept anyway."""
+    import time
+    rows = []
+    for label, n, err in (("fast", 1, 1e-3), ("slow", 3, 2e-3), ("fine", 6, 1e-5)):
+        t0 = time.perf_counter()
+        time.sleep(0.004 * n)
+        rows.append({"label": label, "wall_s": time.perf_counter() - t0, "error": err,
+                     "metric": "toy", "default": label == "slow"})
+    rows[1]["why"] = "the only method that also gives the torque-speed curve"
+    return rows
+
+
+def silent_sweep(quick=False):
+    """Same points, but the stage gives no reason for its default."""
+    return [{k: v for k, v in r.items() if k != "why"} for r in off_front_sweep(quick)]
+
+
+def broken_sweep(quick=False):
+    raise RuntimeError("mesher crashed: element quality 0.01 < 0.1")
+
+
+def broken_stability(quick=False):
+    raise ValueError("dt search diverged at dt = 3e-6 s")
+
+
+def toy_stability(quick=False):
+    return [{"method": "toy", "what": "dt beyond the CFL limit", "limit": "dt <= 1e-6 s",
+             "behaviour": "refused (ValueError)"}]
+
+
+def test_report_states_the_default_verdict_and_failed_sweeps(tmp_path, monkeypatch):
+    from rpud import tradeoff
+    for name, fn in (("toyA", "off_front_sweep"), ("toyB", "silent_sweep"), ("toyC", "broken_sweep")):
+        monkeypatch.setitem(tradeoff.SWEEPS, name, (__name__, fn))
+    monkeypatch.setitem(tradeoff.STABILITY, "toyA", (__name__, "toy_stability"))
+    monkeypatch.setitem(tradeoff.STABILITY, "toyC", (__name__, "broken_stability"))
+    run = _run_folder(tmp_path)
+    lines = []
+    summary = tradeoff.run(["toyA", "toyB", "toyC"], run / "tradeoff", echo=lines.append)
+    assert summary["toyA"]["verdicts"][0]["status"] in ("off", "near")
+    assert summary["toyA"]["verdicts"][0]["dominated_by"] == ["fast"]
+    assert "RuntimeError: mesher crashed" in summary["toyC"]["error"]
+    out = "\n".join(lines)
+    assert "'fast'" in out and "torque-speed curve" in out and "no reason given" in out
+    text = build_report(run, pdf=False)["html"].read_text()
+    sec = text[text.index("id='tradeoff'"):text.index("id='stability'")]
+    a = sec[sec.index("id='tradeoff-toyA'"):sec.index("id='tradeoff-toyB'")]
+    b = sec[sec.index("id='tradeoff-toyB'"):sec.index("id='tradeoff-toyC'")]
+    c = sec[sec.index("id='tradeoff-toyC'"):]
+    assert "Default &#x27;slow&#x27;" in a and "&#x27;fast&#x27;" in a and "faster and" in a
+    assert "also gives the torque-speed curve" in a and "no reason given" not in a
+    assert '<span class="noreason">no reason given</span>' in b
+    assert "mesher crashed: element quality 0.01" in c and "data:image" not in c
+    stab = text[text.index("id='stability'"):text.index("id='assumptions'")]
+    assert "dt &lt;= 1e-6 s" in stab and "dt search diverged" in stab
+    assert "toyB" in stab and "no failure-point function" in stab
+
+
+def test_report_names_missing_key_figures_and_units(tmp_path):
+    text = build_report(_run_folder(tmp_path), pdf=False)["html"].read_text()
+    assert "Figure missing: working mode shape" in text             # only the admittance exported
+    assert "Figure missing: admittance" not in text
+    assert "<td>f_r_hz</td><td>20800</td><td>Hz</td>" in text
+
+
+def test_tradeoff_cli_prints_verdict_and_fails_on_a_raising_sweep(tmp_path, monkeypatch, capsys):
+    from rpud import tradeoff
+    from rpud.cli import main
+    monkeypatch.setitem(tradeoff.SWEEPS, "toyA", (__name__, "off_front_sweep"))
+    monkeypatch.setitem(tradeoff.SWEEPS, "toyC", (__name__, "broken_sweep"))
+    assert main(["tradeoff", "toyA", "--out", str(tmp_path)]) == 0
+    assert "Default 'slow'" in capsys.readouterr().out
+    assert main(["tradeoff", "toyC", "--out", str(tmp_path)]) == 1
+    out = capsys.readouterr().out
+    assert "FAILED: RuntimeError: mesher crashed" in out
+    info = json.loads((tmp_path / "tradeoff" / "tradeoff.json").read_text())
+    assert set(info) == {"toyA", "toyC"}                               # merged, not overwritten
