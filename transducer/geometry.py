@@ -89,3 +89,28 @@ def electrode_signs(segments) -> np.ndarray:
 
 def total_length(segments) -> float:
     return segments[-1].z1 - segments[0].z0
+
+
+def layer_sections(params) -> tuple[tuple[str, float, float], ...]:
+    """(label, z0, z1) of every config layer, rear to front, for figures: metal before the first
+    piezo layer is the back mass, metal after it the front mass, piezo layers the ceramics."""
+    out = []
+    z = 0.0
+    seen_piezo = False
+    for lay in params.layers:
+        if lay.kind == "piezo":
+            seen_piezo = True
+            label = f"ceramics ({lay.rings} ring{'s' if lay.rings > 1 else ''})"
+        elif lay.kind == "horn":
+            label = "horn"
+        else:
+            label = "front mass" if seen_piezo else "back mass"
+        out.append((label, z, z + lay.total_length))
+        z += lay.total_length
+    return tuple(out)
+
+
+def electrode_planes(segments) -> np.ndarray:
+    """Axial positions (m) of the electrode faces: both faces of every ring (shared faces once)."""
+    zs = sorted({round(v, 15) for s in segments if s.kind == "piezo" for v in (s.z0, s.z1)})
+    return np.array(zs, dtype=float)

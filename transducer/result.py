@@ -62,6 +62,15 @@ class Result:
     peak_strain: float = float("nan")
     mode_shape_z_m: np.ndarray = field(default_factory=_EMPTY)
     mode_shape: np.ndarray = field(default_factory=_EMPTY)
+    # working mode sampled along the stack (tm1d; short-circuit mode, per unit tip displacement)
+    mode_profile_z_m: np.ndarray = field(default_factory=_EMPTY)
+    mode_profile_u: np.ndarray = field(default_factory=_EMPTY)
+    mode_profile_strain_per_m: np.ndarray = field(default_factory=_EMPTY)
+    mode_profile_stress_pa_per_m: np.ndarray = field(default_factory=_EMPTY)
+    peak_stress_pa: float = float("nan")
+    section_labels: tuple[str, ...] = ()
+    section_z_m: np.ndarray = field(default_factory=_EMPTY)     # (n_sections, 2): z0, z1
+    electrode_z_m: np.ndarray = field(default_factory=_EMPTY)
     warnings: tuple[str, ...] = ()
     fe_points: np.ndarray = field(default_factory=_EMPTY)
     fe_cells: np.ndarray = field(default_factory=_EMPTY)
@@ -91,6 +100,7 @@ class Result:
             "nodal_plane_z_m": _num(self.nodal_plane_z_m),
             "capacitance_f": _num(self.capacitance_f),
             "peak_strain": _num(self.peak_strain),
+            "peak_stress_pa": _num(self.peak_stress_pa),
             "bvd": {"C0_f": _num(self.bvd_C0_f), "R1_ohm": _num(self.bvd_R1_ohm),
                     "L1_h": _num(self.bvd_L1_h), "C1_f": _num(self.bvd_C1_f),
                     "Q": _num(self.bvd_Q)},
@@ -208,9 +218,77 @@ class Result:
             _atomic_savetxt(p, np.column_stack([self.circuit_t_s, self.circuit_v_term_v,
                                                 self.circuit_i_a])[::k], "t_s,v_term_v,i_a")
             out.append(p)
+        if self.mode_profile_z_m.size:
+            out += self._export_mode_shape(folder)
         if self.fe_points.size:
             out.append(self._write_vtu(folder / "transducer_fe2d.vtu"))
         return out
+
+    def plot_mode_shape(self):
+        """Working mode along the stack at the drive voltage: axial displacement u(z) and axial
+        stress T(z), sections shaded, electrode faces and nodal planes marked, tip and rear
+        amplitudes annotated. The shape is the short-circuit mode scaled to the driven tip
+        amplitude (one-mode approximation near f_r); the annotated amplitudes are the driven ones."""
+        from matplotlib.figure import Figure
+        z = self.mode_profile_z_m * 1e3
+        u = self.mode_profile_u * self.tip_amplitude_m * 1e6
+        T = self.mode_profile_stress_pa_per_m * self.tip_amplitude_m / 1e6
+        fig = Figure(figsize=(8, 5.5))
+        ax1, ax2 = fig.subplots(2, 1, sharex=True)
+        colors = {"back mass": "#c8d3e0", "horn": "#d9ead3", "front mass": "#e6dcc8"}
+        for ax in (ax1, ax2):
+            for lab, (z0, z1) in zip(self.section_labels, np.reshape(self.section_z_m, (-1, 2))):
+                c = "#f6d6a8" if lab.startswith("ceramics") else colors.get(lab, "#eeeeee")
+                ax.axvspan(z0 * 1e3, z1 * 1e3, color=c, alpha=0.6, lw=0)
+                if ax is ax1:
+                    ax.text(0.5 * (z0 + z1) * 1e3, 1.0, lab.replace(" (", "\n("),
+                            transform=ax.get_xaxis_transform(),
+                            ha="center", va="bottom", fontsize=7, rotation=0 if z1 - z0 > 0.02 else 90)
+            for ze in self.electrode_z_m:
+                ax.axvline(ze * 1e3, color="#b8860b", lw=0.6)
+            ax.axhline(0.0, color="0.5", lw=0.6)
+        ax1.plot(z, u, color="C0")
+        ax1.set_ylabel("axial displacement u (\u00b5m)")
+        ax2.plot(z, T, color="C3")
+        ax2.set_ylabel("axial stress T (MPa)")
+        i_pk = int(np.argmax(np.abs(T)))
+        ax2.annotate(f"peak |T| {abs(T[i_pk]):.3g} MPa at z = {z[i_pk]:.1f} mm", (z[i_pk], T[i_pk]),
+                     xytext=(6, -4 if T[i_pk] > 0 else 4), textcoords="offset points", fontsize=7,
+                     va="top" if T[i_pk] > 0 else "bottom", color="C3")
+        ax2.set_xlabel("z from the rear face (mm)")
+        for zn in self.nodal_planes_z_m:
+            main = np.isfinite(self.nodal_plane_z_m) and abs(zn - self.nodal_plane_z_m) < 1e-12
+            for ax in (ax1, ax2):
+                ax.axvline(zn * 1e3, color="k", ls="-" if main else ":", lw=1.2 if main else 0.8)
+            ax1.annotate(f"nodal plane {zn * 1e3:.1f} mm" if main else f"node {zn * 1e3:.1f} mm",
+                         (zn * 1e3, 0.0), xytext=(4, 8), textcoords="offset points", fontsize=7)
+        ax1.annotate(f"tip {self.tip_amplitude_m * 1e6:.3g} \u00b5m", (z[-1], u[-1]), xytext=(-70, 0),
+                     textcoords="offset points", fontsize=8, color="C0")
+        ax1.annotate(f"rear {self.rear_amplitude_m * 1e6:.3g} \u00b5m", (z[0], u[0]), xytext=(4, 0),
+                     textcoords="offset points", fontsize=8, color="C0")
+        ax1.set_title(f"working mode at f_r = {self.f_r_hz:.1f} Hz, {self.voltage_amplitude_v:g} V "
+                      f"drive ({self.fidelity})", pad=24)
+        ax1.set_xlim(z[0], z[-1])
+        from matplotlib.lines import Line2D
+        ax2.legend(handles=[Line2D([], [], color="k", lw=1.2, label="working nodal plane"),
+                            Line2D([], [], color="k", ls=":", lw=0.8, label="other node"),
+                            Line2D([], [], color="#b8860b", lw=0.6, label="electrode faces")],
+                   fontsize=7, loc="upper left")
+        fig.tight_layout()
+        return fig
+
+    def _export_mode_shape(self, folder: Path) -> list[Path]:
+        p_csv = folder / "transducer_mode_shape.csv"
+        a = self.tip_amplitude_m
+        _atomic_savetxt(p_csv, np.column_stack([
+            self.mode_profile_z_m, self.mode_profile_u, self.mode_profile_u * a,
+            self.mode_profile_strain_per_m * a, self.mode_profile_stress_pa_per_m * a]),
+            "z_m,u_per_tip,u_m,strain,stress_pa")
+        p = folder / "transducer_mode_shape.png"
+        tmp = p.with_suffix(".tmp.png")
+        self.plot_mode_shape().savefig(tmp, dpi=120)
+        os.replace(tmp, p)
+        return [p_csv, p]
 
     def _write_vtu(self, path: Path) -> Path:
         import meshio

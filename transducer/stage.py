@@ -45,8 +45,19 @@ def solve(params, *, progress=None, circuit_backend: str = "auto") -> Result:
         say(0.0, "tm1d: transfer-matrix model")
         out = solve_tm1d(params)
         f_fit, Y_fit = out.fit_freq_hz, out.fit_admittance_s
+        from .geometry import electrode_planes, expand_layers, layer_sections
+        sec = layer_sections(params)
+        prof = out.profile
         extra = dict(nodal_planes_z_m=out.nodal_planes_z_m, mode_shape_z_m=out.mode_shape_z_m,
-                     mode_shape=out.mode_shape)
+                     mode_shape=out.mode_shape, mode_profile_z_m=prof.z_m, mode_profile_u=prof.u,
+                     mode_profile_strain_per_m=prof.strain_per_tip,
+                     mode_profile_stress_pa_per_m=prof.stress_per_tip,
+                     peak_stress_pa=float(np.max(np.abs(prof.stress_per_tip))
+                                          * abs(out.tip_displacement_per_volt)
+                                          * params.drive.voltage_amplitude),
+                     section_labels=tuple(s[0] for s in sec),
+                     section_z_m=np.array([[s[1], s[2]] for s in sec]),
+                     electrode_z_m=electrode_planes(expand_layers(params)))
         strain = out.peak_strain_per_tip_m * abs(out.tip_displacement_per_volt) \
             * params.drive.voltage_amplitude
         extra["peak_strain"] = float(strain)

@@ -35,6 +35,11 @@ f_r / f_a are the short-circuit / open-circuit eigenfrequencies of the *lossless
 poles / zeros of the susceptance w C_eff(w) (Foster: dB/dw > 0, so a pole is a + -> - sign
 change of C_eff and a zero a - -> + change); brentq refines them. The working mode is the
 resonance nearest ``target_frequency`` inside the search band, f_a the next zero above it.
+
+Working mode shape: the node values phi of the short-circuit mode (:func:`mode_shape`) fix the
+exact field inside every element (:func:`element_field`: the element's transfer matrix acting on
+the state vector (u, N)), sampled by :func:`mode_profile` into u(z), strain u'(z), axial stress
+T(z) and the nodal planes (zeros of u).
 """
 from __future__ import annotations
 
@@ -265,6 +270,23 @@ def working_mode(st: Stack1D, target_hz: float, lo_rel: float = 0.5, hi_rel: flo
     return fr, fa, modes
 
 
+def element_field(k: float, L: float, u0: float, u1: float, s: np.ndarray):
+    """Displacement and strain inside a uniform element from its end displacements.
+
+    The element is an exact 1D bar (u'' + k^2 u = 0), so its state vector (u, N) at a section s
+    is the element's transfer matrix [[cos ks, sin ks / (M A k)], [-M A k sin ks, cos ks]]
+    applied to the state at its rear end (Mason 1948; Graff 1975 s2.1). Eliminating the rear
+    force with the front displacement u1 gives the two-node form used here
+
+        u(s) = (u0 sin k(L - s) + u1 sin ks) / sin kL,
+        u'(s) = k (-u0 cos k(L - s) + u1 cos ks) / sin kL.
+    """
+    sk = np.sin(k * L)
+    u = (u0 * np.sin(k * (L - s)) + u1 * np.sin(k * s)) / sk
+    du = k * (-u0 * np.cos(k * (L - s)) + u1 * np.cos(k * s)) / sk
+    return u, du
+
+
 def _gauss_shape(st: Stack1D, u_nodes: np.ndarray, w: float, nq: int = 16):
     """Exact 1D mode shape at Gauss points of every element: (z, weight*rho*A, u) arrays."""
     xg, wg = np.polynomial.legendre.leggauss(nq)
@@ -273,8 +295,7 @@ def _gauss_shape(st: Stack1D, u_nodes: np.ndarray, w: float, nq: int = 16):
     for e in range(st.L.size):
         L = st.L[e]
         s = 0.5 * L * (xg + 1.0)
-        kl = k[e] * L
-        u = (u_nodes[e] * np.sin(k[e] * (L - s)) + u_nodes[e + 1] * np.sin(k[e] * s)) / np.sin(kl)
+        u, _ = element_field(k[e], L, u_nodes[e], u_nodes[e + 1], s)
         zs.append(st.z[e] + s)
         ws.append(0.5 * L * wg * st.rho[e] * st.A[e])
         us.append(u)
@@ -296,6 +317,46 @@ def mode_shape(st: Stack1D, f_r: float) -> np.ndarray:
     return phi / phi[-1]
 
 
+@dataclass(frozen=True)
+class ModeProfile:
+    """The working mode sampled along the stack (lossless, short-circuit, tip = 1)."""
+
+    z_m: np.ndarray              # (N,) axial positions, rear face = 0 (element ends repeated)
+    u: np.ndarray                # (N,) axial displacement per unit tip displacement
+    strain_per_tip: np.ndarray   # (N,) du/dz per unit tip displacement, 1/m
+    stress_per_tip: np.ndarray   # (N,) axial stress T per unit tip displacement, Pa/m
+    nodes_z_m: np.ndarray        # zeros of u (nodal planes), m
+
+
+def mode_profile(st: Stack1D, phi: np.ndarray, f_r: float, n_per_element: int = 41) -> ModeProfile:
+    """u, strain and axial stress of the mode ``phi`` (node values) inside every element.
+
+    Inside each element :func:`element_field`. Stress: metal T = E u'; piezo ring (33 bar,
+    short-circuited, D uniform) T = c^D u' - h D with h D = h^2 eps^S (u1 - u0) / L from
+    V_r = beta L D - h (u1 - u0) = 0 (the Mason element of the module doc), i.e.
+    T = M u' - hsq (u1 - u0) / A in the element arrays. Nodal planes: sign changes of u on the
+    samples, refined to the root of the exact element shape (brentq)."""
+    w = 2 * np.pi * f_r
+    k = st.k_lossless(w)
+    M = st.modulus(w, lossless=True)
+    zs, us, ds, ts, nodes = [], [], [], [], []
+    for e in range(st.L.size):
+        L, u0, u1 = st.L[e], float(phi[e]), float(phi[e + 1])
+        s = np.linspace(0.0, L, n_per_element)
+        u, du = element_field(k[e], L, u0, u1, s)
+        zs.append(st.z[e] + s)
+        us.append(u)
+        ds.append(du)
+        ts.append(M[e] * du - st.hsq0[e] * (u1 - u0) / st.A[e])
+        for i in np.nonzero(np.sign(u[:-1]) * np.sign(u[1:]) < 0)[0]:
+            g = lambda x: element_field(k[e], L, u0, u1, x)[0]  # noqa: E731
+            nodes.append(st.z[e] + brentq(g, s[i], s[i + 1], xtol=1e-15 * max(L, 1e-300),
+                                          rtol=1e-15))
+        nodes += [st.z[e] + s[i] for i in np.nonzero(u[1:-1] == 0.0)[0] + 1]
+    return ModeProfile(np.concatenate(zs), np.concatenate(us), np.concatenate(ds),
+                       np.concatenate(ts), np.array(sorted(nodes)))
+
+
 def modal_tip_oscillator(st: Stack1D, f_r: float) -> tuple[float, float, np.ndarray, np.ndarray]:
     """Horn-tip one-mode oscillator of the mode at f_r: m = int rho A phi^2 dz / phi_tip^2,
     k = m w_r^2; and the nodal planes (zeros of phi). Returns (m, k, nodes_z, phi_nodes)."""
@@ -303,33 +364,7 @@ def modal_tip_oscillator(st: Stack1D, f_r: float) -> tuple[float, float, np.ndar
     w = 2 * np.pi * f_r
     _, wt, u = _gauss_shape(st, phi, w)
     m = float(np.sum(wt * u * u))
-    # nodal planes from a fine sampling of the exact element shapes
-    k = st.k_lossless(w)
-    zs, us = [], []
-    for e in range(st.L.size):
-        s = np.linspace(0.0, st.L[e], 41)
-        zs.append(st.z[e] + s)
-        us.append((phi[e] * np.sin(k[e] * (st.L[e] - s)) + phi[e + 1] * np.sin(k[e] * s))
-                  / np.sin(k[e] * st.L[e]))
-    zz, uu = np.concatenate(zs), np.concatenate(us)
-    idx = np.nonzero(np.sign(uu[:-1]) * np.sign(uu[1:]) < 0)[0]
-    nodes = zz[idx] - uu[idx] * (zz[idx + 1] - zz[idx]) / (uu[idx + 1] - uu[idx])
-    return m, m * w * w, nodes, phi
-
-
-def peak_strain_per_tip(st: Stack1D, phi: np.ndarray, f_r: float) -> tuple[float, float]:
-    """max |dphi/dz| of the mode (tip = 1), 1/m, and where (z, m): strain = this * u_tip."""
-    w = 2 * np.pi * f_r
-    k = st.k_lossless(w)
-    best, zbest = 0.0, float("nan")
-    for e in range(st.L.size):
-        s = np.linspace(0.0, st.L[e], 41)
-        du = k[e] * (-phi[e] * np.cos(k[e] * (st.L[e] - s)) + phi[e + 1] * np.cos(k[e] * s)) \
-            / np.sin(k[e] * st.L[e])
-        i = int(np.argmax(np.abs(du)))
-        if abs(du[i]) > best:
-            best, zbest = float(abs(du[i])), float(st.z[e] + s[i])
-    return best, zbest
+    return m, m * w * w, mode_profile(st, phi, f_r).nodes_z_m, phi
 
 
 @dataclass(frozen=True)
@@ -356,6 +391,7 @@ class TM1DOutput:
     mode_kinds: tuple[str, ...]
     mode_shape_z_m: np.ndarray
     mode_shape: np.ndarray
+    profile: ModeProfile
     fit_freq_hz: np.ndarray
     fit_admittance_s: np.ndarray
 
@@ -371,7 +407,9 @@ def solve_tm1d(params) -> TM1DOutput:
     Y, _ = admittance(st, f)
     Yd, ud = admittance(st, [fd])
     m, k, nodes, phi = modal_tip_oscillator(st, fr)
-    eps_tip, z_eps = peak_strain_per_tip(st, phi, fr)
+    prof = mode_profile(st, phi, fr)
+    i_eps = int(np.argmax(np.abs(prof.strain_per_tip)))
+    eps_tip, z_eps = float(abs(prof.strain_per_tip[i_eps])), float(prof.z_m[i_eps])
     nodal = float(nodes[np.argmin(np.abs(nodes - st.stack_center_z))]) if nodes.size else float("nan")
     # Fit band for the BVD: dense around f_r .. f_a (resolves the Q ~ Qm peak).
     df = fa - fr if np.isfinite(fa) else 0.05 * fr
@@ -389,4 +427,4 @@ def solve_tm1d(params) -> TM1DOutput:
         nodal_planes_z_m=nodes, peak_strain_per_tip_m=eps_tip, peak_strain_z_m=z_eps,
         capacitance_f=C_free, modes_hz=allm,
         mode_kinds=tuple("longitudinal" for _ in allm), mode_shape_z_m=st.z.copy(),
-        mode_shape=phi, fit_freq_hz=f_fit, fit_admittance_s=Y_fit)
+        mode_shape=phi, profile=prof, fit_freq_hz=f_fit, fit_admittance_s=Y_fit)

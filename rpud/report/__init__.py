@@ -43,7 +43,9 @@ STAGE_TITLES = {
 # What each stage's figures show, for a reader without the code (by file-name stem fragment).
 FIGURE_CAPTIONS = {
     "admittance": "Admittance |Y| and phase over frequency; f_r and f_a marked.",
-    "mode": "Working longitudinal mode shape.",
+    "mode": "Working longitudinal mode along the stack at the drive voltage: axial displacement and "
+            "axial stress, sections shaded, electrode faces and nodal plane marked, tip and rear "
+            "amplitudes annotated.",
     "raster": "Impact event raster: which pair hit when.",
     "interval": "Histogram of the intervals between tool impacts (the motion is not periodic).",
     "tool_displacement": "Tool displacement z_tool(t) passed to the chip stage.",
@@ -471,8 +473,13 @@ def _pdf_matplotlib(html_file: Path, pdf_file: Path) -> str:
 
 
 def build_report(run_dir: str | Path, *, pdf: bool = True) -> dict:
-    """Write ``report.html`` (and ``report.pdf``) into ``run_dir``; returns paths and backend."""
+    """Write ``report.html`` (and ``report.pdf``) into ``run_dir``; returns paths and backend.
+
+    A study folder (it holds ``study.json``) gets the study report (:mod:`rpud.report.study`)."""
     run_dir = Path(run_dir)
+    if (run_dir / "study.json").is_file():
+        from .study import build_study_report
+        return build_study_report(run_dir, pdf=pdf)
     doc, figures = build_html(run_dir)
     html_file = atomic_write_text(run_dir / "report.html", doc)
     out = {"html": html_file, "figures": figures, "pdf": None, "pdf_backend": None}

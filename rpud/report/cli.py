@@ -1,4 +1,5 @@
-"""``rpud report RUN_DIR``: (re)build the design-review report of a finished run folder."""
+"""``rpud report RUN_DIR|STUDY_DIR``: (re)build the design-review report of a finished run
+folder, or the study report of a study folder (:mod:`rpud.report.study`)."""
 from __future__ import annotations
 
 import argparse
@@ -6,10 +7,11 @@ from pathlib import Path
 
 
 def add_parsers(sub) -> None:
-    p = sub.add_parser("report", help="build report.html and report.pdf for a run folder",
+    p = sub.add_parser("report", help="build report.html and report.pdf for a run or study folder",
                        description="Build the design-review report (self-contained HTML and PDF) "
-                       "from a finished run folder.")
-    p.add_argument("run_dir", type=Path, help="a run folder (holds summary.json)")
+                       "from a finished run folder, or the study report from a study folder.")
+    p.add_argument("run_dir", type=Path, help="a run folder (holds summary.json) or a study "
+                   "folder (holds study.json)")
     p.add_argument("--no-pdf", dest="pdf", action="store_false", help="write only report.html")
 
     t = sub.add_parser("tradeoff", help="chart speed against accuracy for each stage",

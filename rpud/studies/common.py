@@ -6,6 +6,8 @@ Study folder::
     STUDY/cases/...      one folder per case (rpud.studies.cases)
     STUDY/*.csv, *.png   the tables and figures of the study
     STUDY/summary.json   written LAST and atomically: a folder without it is not finished
+    STUDY/report.html    the study report (and report.pdf), built from the files above after
+                         summary.json (rpud.report.study; ``rpud report STUDY`` rebuilds it)
 
 Rerunning a study into the same folder reuses every finished case and rewrites the tables;
 ``--force`` reruns every case. A folder that holds a *different* finished study is refused
@@ -14,14 +16,17 @@ without ``--force`` (nothing finished is overwritten silently, DESIGN.md s10).
 from __future__ import annotations
 
 import csv
+import datetime as _dt
 import io
 import json
+import sys
 from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
 
 from ..io import atomic_write_json, atomic_write_text
+from ..pipeline import versions
 from .cases import Case, RunReport
 
 
@@ -126,6 +131,24 @@ def finish(folder: Path, kind: str, spec: dict, report: RunReport, cases: list[C
                "failures": failures(report, cases),
                "case_wall_s": [o.payload.get("wall_s") for o in report.outcomes.values()
                                if o.ok and o.payload.get("wall_s") is not None],
+               "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+               "command": [Path(sys.argv[0]).name, *sys.argv[1:]] if sys.argv and sys.argv[0] else [],
+               "versions": versions(),
                **body}
     atomic_write_json(Path(folder) / "summary.json", summary)
+    write_report(folder, summary)
     return summary
+
+
+def write_report(folder: Path, summary: dict, echo=print) -> None:
+    """``report.html`` + ``report.pdf`` of the finished study (:mod:`rpud.report.study`). A report
+    that cannot be built does not undo the study: the error goes into ``summary["report"]`` and
+    is printed; ``rpud report STUDY_DIR`` retries."""
+    from ..report.study import build_study_report
+    try:
+        rep = build_study_report(folder)
+        summary["report"] = {"html": str(rep["html"]), "pdf": str(rep["pdf"]),
+                             "pdf_backend": rep["pdf_backend"]}
+    except Exception as exc:  # noqa: BLE001 - the study's results stand without the report
+        summary["report"] = {"error": f"{type(exc).__name__}: {exc}"}
+        echo(f"study report failed ({type(exc).__name__}: {exc}); retry with: rpud report {folder}")

@@ -103,9 +103,10 @@ def off_front_sweep(quick=False):
     """Toy stage: the default 'slow' is beaten by 'fast' and says why it is kept anyway."""
     import time
     rows = []
-    for label, n, err in (("fast", 1, 1e-3), ("slow", 3, 2e-3), ("fine", 6, 1e-5)):
+    # 10x apart: a loaded machine can overrun a short sleep by tens of ms
+    for label, n, err in (("fast", 1, 1e-3), ("slow", 10, 2e-3), ("fine", 20, 1e-5)):
         t0 = time.perf_counter()
-        time.sleep(0.004 * n)
+        time.sleep(0.01 * n)
         rows.append({"label": label, "wall_s": time.perf_counter() - t0, "error": err,
                      "metric": "toy", "default": label == "slow"})
     rows[1]["why"] = "the only method that also gives the torque-speed curve"
