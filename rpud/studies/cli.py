@@ -101,8 +101,7 @@ def dispatch(args) -> int | None:
             keys = [k for k in {**F.PRESCRIBED, **F.reference_overrides()} if m and k.startswith(m.group(1))]
             if keys:
                 raise ConfigError(f"{exc}\n(the study keys {', '.join(keys)} come from "
-                                  "rpud/studies/factors.py and are provisional until the chips "
-                                  "transport scene lands)") from exc
+                                  "rpud/studies/factors.py)") from exc
             raise
         summary = mod.run(runner, out, seeds=seeds, factor_levels=levels or None, executor=executor,
                           workers=workers, scheduler=scheduler, force=args.force,
@@ -117,6 +116,9 @@ def dispatch(args) -> int | None:
     for w in summary.get("warnings", []):
         print(f"    warning: {w}")
     print(f"study folder: {Path(out).resolve()}")
+    rep = summary.get("report") or {}
+    if rep.get("html"):
+        print(f"report: {rep['html']}" + (f" and {rep['pdf']}" if rep.get("pdf") else ""))
     return 1 if summary["cases_failed"] else 0
 
 
