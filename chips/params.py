@@ -157,9 +157,13 @@ PRESETS = {
              # transport: spheres 0.4-0.8 mm (~100 chips, dt 2.3 us), 0.5 s simulated
              "transport.d_min": 0.4e-3, "transport.d_max": 0.8e-3, "transport.t_end": 0.5,
              "transport.sample_dt": 5e-3,
+             # a checkpoint every 20,000 steps (~0.05 s simulated, ~10 ms and ~110 kB each;
+             # docs/chips_checkpoint.md): `rpud chips --resume <run>/chips/chips_checkpoint.npz`
+             "checkpoint_interval": 20000,
              "repose.n_chips": 400, "repose.tube_radius": 1.5e-3},
     # transport: rigid three-sphere clumps, d 0.25-1 mm (the full 4 mm bed), 3 s simulated
     # (docs/chips_transport.md, Performance: wall time on one core)
     "paper": {"transport.fidelity": "clumps", "transport.d_min": 0.25e-3,
-              "transport.d_max": 1.0e-3, "transport.t_end": 3.0, "transport.sample_dt": 2e-3},
+              "transport.d_max": 1.0e-3, "transport.t_end": 3.0, "transport.sample_dt": 2e-3,
+              "checkpoint_interval": 20000},
 }

@@ -83,6 +83,7 @@ class Result:
     parked: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     chips_in_domain: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     broken_bonds: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    chip_of_sphere: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     geometry_json: str = "{}"
 
     def summary(self) -> dict:
@@ -325,9 +326,15 @@ def solve(params: Params, *, progress=None, motion: ToolMotion | None = None) ->
 
 def resume(checkpoint_path, *, progress=None, threads: int | None = None,
            output_dir: str | None = None) -> Result:
-    """Continue a run from its checkpoint to the end of its last phase. With the same thread
-    count the continuation is bit-identical to the uninterrupted run."""
+    """Continue a run from its checkpoint (`<output_dir>/chips_checkpoint.npz`, written every
+    `checkpoint_interval` steps) to its end: the box_settle scene to the end of its last phase,
+    the transport scene (spheres, clumps, bonded) to t_end. With the same thread count the
+    continuation is bit-identical to the uninterrupted run. `output_dir` (default: the run's
+    own) receives the new checkpoints and frames."""
     st, meta = checkpoint.load(checkpoint_path)
+    if meta.get("scene") == "transport":
+        from .transport_stage import resume_transport
+        return Result(**resume_transport(st, meta, progress, threads, output_dir))
     pd = meta["params"]
     if output_dir is not None:
         pd["output_dir"] = output_dir

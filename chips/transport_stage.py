@@ -32,7 +32,19 @@ def solve_transport(params, motion, ToolMotion, progress=None) -> dict:
     """Run the transport scene; returns the keyword arguments of chips.Result."""
     m, source = tool_motion(params, motion, ToolMotion)
     out = T.run(params, params.transport, params.auger, params.gravity, m, progress=progress,
-                output_dir=params.output_dir or None)
+                output_dir=params.output_dir or None, stage_meta={"tool_source": source})
+    return _result_fields(params, m, source, out)
+
+
+def resume_transport(st, meta, progress=None, threads=None, output_dir=None) -> dict:
+    """Continue a transport run from its loaded checkpoint; returns chips.Result's keywords."""
+    out, run = T.resume_loaded(st, meta, progress=progress, threads=threads,
+                               output_dir=output_dir)
+    return _result_fields(run.params, run.motion, run.stage_meta.get("tool_source", "prescribed"),
+                          out)
+
+
+def _result_fields(params, m, source, out) -> dict:
     s = out["summary"]
     s["tool_source"] = source
     s["tool_amplitude_m"] = float(m.amplitude_m)
@@ -57,6 +69,8 @@ def solve_transport(params, motion, ToolMotion, progress=None) -> dict:
                 traj_m=out["traj"], tracked=out["tracked"], parked=out["parked"],
                 chips_in_domain=out["n_in"],
                 broken_bonds=np.asarray(out.get("broken", np.zeros(t.size)), dtype=np.int64),
+                chip_of_sphere=np.asarray(out.get("chip_of", np.arange(out["r"].size)),
+                                          dtype=np.int64),
                 geometry_json=json.dumps(geom))
 
 
@@ -80,4 +94,5 @@ def export_transport(res, folder) -> list:
                     axial_force=res.axial_force_n, traj=res.traj_m, tracked=res.tracked,
                     x=res.x_m, v=res.v_m_s, r=res.radius_m, parked=res.parked, geom=ag,
                     r_hole=geom["r_hole"], z_d=geom["z_d"], n_in=res.chips_in_domain,
-                    broken=res.broken_bonds)
+                    broken=res.broken_bonds,
+                    chip_of=res.chip_of_sphere if res.chip_of_sphere.size else None)

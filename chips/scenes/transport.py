@@ -36,6 +36,18 @@ the sphere about its centre: the angular momentum the contact gives the sphere a
 is (x_i x F_i + T_i)_z) and the axial force F_z = -sum_i F_i,z. Reported: the load torque
 tau_load = -M_z sign(Omega) (> 0 resists the rotation; what the rotary stage must supply) and
 the axial force on the tool (> 0 pushes the tool up), both averaged over each sample interval.
+
+Checkpoint/resume (`Run`, `resume`; docs/chips_checkpoint.md): every chips.checkpoint_interval
+steps the whole run (engine, tool history and load accumulator, sink, bonds, ledger, series,
+frame index) goes to <output_dir>/chips_checkpoint.npz; `chips.resume` continues it to t_end,
+bit-identical at the same thread count. VTU frames every frame_dt for every chip shape (points
+= spheres, point data chip_id, axial_velocity, velocity, radius, id).
+
+Watchdog and pinched chips (docs/chips_checkpoint.md, "Watchdog case"): the energy scale of the
+watchdog admits one largest chip at the design impact speed (`watchdog_energy_scale`); every
+watchdog check also records the fastest chip and the deepest contact (summary v_max_m_s,
+max_overlap_ratio, with warnings), and the opt-in crushing rule `crush_overlap` removes chips
+pinched deeper than that fraction of their radius (counted as fines left in the hole).
 """
 from __future__ import annotations
 
@@ -162,6 +174,13 @@ class Transport:
                          "(written to <output_dir>/frames with transport.pvd; the pipeline sets "
                          "output_dir to the run folder; 0 = none; spheres and bonded chips)",
                          ge=0.0, le=100.0)
+    crush_overlap: float = _f(0.0, "1", "crushing rule: a chip sphere whose deepest contact "
+                              "(with a chip, the hole bottom or the wall) exceeds this fraction "
+                              "of its radius is crushed - removed from the flow and counted as "
+                              "fines left in the hole (not removed; summary crushed / "
+                              "crushed_mass_kg); 0 = off (the summary still reports the deepest "
+                              "contact and warns above 0.25; docs/chips_checkpoint.md, Watchdog "
+                              "case)", ge=0.0, le=2.0)
     n_summary: int = _f(200, "1", "largest number of K_re(t) samples in the summary "
                         "(decimated; the CSV keeps all)", ge=2, le=100000)
 
@@ -487,18 +506,22 @@ def _module():
 class _Sampler:
     """Observer: discharge/leak check, K_re, tool load, tracked trajectories."""
 
+    #: the per-sample series (lists; checkpointed as arrays)
+    SERIES = ("t", "kre", "mz", "fz", "traj", "n_in", "broken")
+
     def __init__(self, interval, world, ledger, sink, aug, tracked, d_max, bonds=None):
         self.bonds = bonds
-        self.broken = []
         self.interval = interval
         self.world = world
         self.ledger = ledger
         self.sink = sink
         self.aug = aug
         self.tracked = tracked
-        self.t, self.kre, self.mz, self.fz, self.traj = [], [], [], [], []
-        self.n_in = []
+        for k in self.SERIES:
+            setattr(self, k, [])
         self.leaks = 0
+        self.crushed = 0
+        self.crushed_kg = 0.0
         self.slot = 0
         self.pitch = 1.2 * d_max
         self.park_z = world.z_top + 4 * d_max
@@ -559,36 +582,149 @@ class _Sampler:
         self.n_in.append(int((~self.sink.parked).sum()))
         self.broken.append(self.bonds.n_broken if self.bonds is not None else 0)
 
+    # -- checkpoint
+    def state(self) -> tuple[dict, dict]:
+        arrays = {f"samp_{k}": np.asarray(getattr(self, k), dtype=float) for k in self.SERIES}
+        arrays["samp_traj"] = np.asarray(self.traj, float).reshape(len(self.traj),
+                                                                   self.tracked.size, 3)
+        arrays.update(ledger_left=self.ledger.left, ledger_t_left=self.ledger.t_left,
+                      ledger_z_left=self.ledger.z_left)
+        return arrays, {"leaks": self.leaks, "slot": self.slot, "crushed": self.crushed,
+                        "crushed_kg": self.crushed_kg}
+
+    def restore(self, arrays, meta):
+        for k in self.SERIES:
+            a = arrays[f"samp_{k}"]
+            setattr(self, k, list(a) if k == "traj" else a.tolist())
+        self.n_in = [int(v) for v in self.n_in]
+        self.broken = [int(v) for v in self.broken]
+        self.ledger.left[:] = arrays["ledger_left"]
+        self.ledger.t_left[:] = arrays["ledger_t_left"]
+        self.ledger.z_left[:] = arrays["ledger_z_left"]
+        self.leaks, self.slot = int(meta["leaks"]), int(meta["slot"])
+        self.crushed = int(meta.get("crushed", 0))
+        self.crushed_kg = float(meta.get("crushed_kg", 0.0))
+
+
+def fastest(v, live) -> tuple[float, int]:
+    """(speed, index) of the fastest live sphere (0, -1 if none is live)."""
+    if not np.any(live):
+        return 0.0, -1
+    s = np.where(live, np.sqrt(np.sum(np.asarray(v) ** 2, axis=1)), -1.0)
+    k = int(np.argmax(s))
+    return float(s[k]), k
+
+
+class _SpeedMonitor:
+    """Observer at every watchdog check: the run's fastest chip sphere (speed, time, sphere id,
+    distance from the axis, height) and its deepest contact (overlap / the sphere's own radius
+    with another chip, the hole bottom or the borehole wall; the auger's contacts are not
+    scanned) - the summary's v_max_m_s / max_overlap_ratio and the warnings of
+    `Run.speed_summary`."""
+
+    def __init__(self, interval, live, r_hole, rec=None, crush=None, crush_overlap=0.0):
+        self.interval = interval
+        self.live = live
+        self.r_hole = r_hole
+        self.crush = crush
+        self.crush_overlap = crush_overlap
+        self.rec = {"v": 0.0, "t": 0.0, "id": -1, "rho": 0.0, "z": 0.0, "ov": 0.0,
+                    "ov_t": 0.0, "ov_id": -1, "ov_with": "", "ov_rho": 0.0, "ov_z": 0.0}
+        self.rec.update(rec or {})
+
+    def __call__(self, sim):
+        live = self.live(sim)
+        s, k = fastest(sim.v, live)
+        if s > self.rec["v"]:
+            x = sim.x[k]
+            self.rec.update(v=s, t=sim.time, id=int(sim.ids[k]),
+                            rho=float(math.hypot(x[0], x[1])), z=float(x[2]))
+        q, what = overlap_ratios(sim.x, sim.r, sim.rowptr, sim.nbr, live, self.r_hole)
+        k = int(np.argmax(q)) if q.size else -1
+        if k >= 0 and q[k] > self.rec["ov"]:
+            x = sim.x[k]
+            self.rec.update(ov=float(q[k]), ov_t=sim.time, ov_id=int(sim.ids[k]),
+                            ov_with=("chip", "bottom", "wall")[int(what[k])],
+                            ov_rho=float(math.hypot(x[0], x[1])), ov_z=float(x[2]))
+        if self.crush_overlap > 0 and k >= 0 and q[k] > self.crush_overlap:
+            self.crush(sim, np.flatnonzero(q > self.crush_overlap))
+
+
+def overlap_ratios(x, r, rowptr, nbr, live, r_hole) -> tuple[np.ndarray, np.ndarray]:
+    """Per sphere (current order): the deepest overlap / its own radius of its contacts with
+    the other spheres of the neighbour list, the hole bottom z = 0 and the borehole wall
+    rho = r_hole, and with what (0 chip, 1 bottom, 2 wall); 0 for spheres not `live`."""
+    n = r.size
+    q = np.zeros(n)
+    what = np.zeros(n, dtype=np.int8)
+    rows = np.repeat(np.arange(n), np.diff(rowptr))
+    if rows.size:
+        cols = np.asarray(nbr, dtype=np.int64)
+        d = np.sqrt(np.sum((x[rows] - x[cols]) ** 2, axis=1))
+        delta = np.where(live[rows] & live[cols], r[rows] + r[cols] - d, 0.0)
+        np.maximum.at(q, rows, delta / r[rows])
+        np.maximum.at(q, cols, delta / r[cols])
+    for code, qc in ((1, (r - x[:, 2]) / r),
+                     (2, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r)):
+        deeper = qc > q
+        q[deeper] = qc[deeper]
+        what[deeper] = code
+    q[~live] = 0.0
+    return q, what
+
+
+def deepest_overlap(x, r, rowptr, nbr, live, r_hole) -> tuple[float, int, str]:
+    """(overlap / own radius, sphere index, "chip"|"bottom"|"wall") of the deepest contact of a
+    live sphere (`overlap_ratios`); (0, -1, "") when nothing overlaps."""
+    q, what = overlap_ratios(x, r, rowptr, nbr, live, r_hole)
+    k = int(np.argmax(q)) if q.size else -1
+    if k < 0 or q[k] <= 0.0:
+        return 0.0, -1, ""
+    return float(q[k]), k, ("chip", "bottom", "wall")[int(what[k])]
+
 
 class _Frames:
-    def __init__(self, folder, interval, sink):
+    """Observer: every `interval` steps one VTU frame of the chips in the domain (points = the
+    spheres; point data chip_id, axial_velocity, velocity, radius, id) and the .pvd index.
+    `live(sim)` masks the spheres to write (current order), `chip_of` maps a sphere (input id)
+    to its chip."""
+
+    def __init__(self, folder, interval, live, chip_of, frames=()):
         from pathlib import Path
         self.folder = Path(folder)
         self.folder.mkdir(parents=True, exist_ok=True)
         self.interval = interval
-        self.sink = sink
-        self.frames = []
+        self.live = live
+        self.chip_of = np.asarray(chip_of, dtype=np.int64)
+        self.frames = [(float(t), str(n)) for t, n in frames]
 
     def __call__(self, sim):
         from ..output import write_pvd
         name = f"transport_{sim.step_count:09d}.vtu"
-        live = ~self.sink.parked[sim.ids]
-        write_chips_vtu(self.folder / name, sim.x[live], sim.r[live], sim.v[live],
-                        sim.ids[live])
+        live = self.live(sim)
+        ids = sim.ids[live]
+        write_chips_vtu(self.folder / name, sim.x[live], sim.r[live], sim.v[live], ids,
+                        self.chip_of[ids])
         self.frames.append((sim.time, name))
         write_pvd(self.folder / "transport.pvd", self.frames)
 
 
-def write_chips_vtu(path, x, r, v, ids):
-    """VTU point cloud of chips with radius, velocity and the axial velocity v_z (colour)."""
+def write_chips_vtu(path, x, r, v, ids, chip_id=None):
+    """VTU point cloud of chip spheres with radius, velocity, the axial velocity v_z (colour),
+    the sphere id and the id of the chip it belongs to (= the sphere id for plain spheres)."""
     import os
     import meshio
     n = x.shape[0]
-    mesh = meshio.Mesh(np.asarray(x, float), [("vertex", np.arange(n).reshape(-1, 1))],
+    ids = np.asarray(ids, np.int64)
+    mesh = meshio.Mesh(np.asarray(x, float).reshape(n, 3),
+                       [("vertex", np.arange(n).reshape(-1, 1))],
                        point_data={"radius": np.asarray(r, float),
-                                   "velocity": np.asarray(v, float),
-                                   "axial_velocity": np.asarray(v, float)[:, 2].copy(),
-                                   "id": np.asarray(ids, np.int64)})
+                                   "velocity": np.asarray(v, float).reshape(n, 3),
+                                   "axial_velocity":
+                                   np.asarray(v, float).reshape(n, 3)[:, 2].copy(),
+                                   "id": ids,
+                                   "chip_id": ids if chip_id is None
+                                   else np.asarray(chip_id, np.int64)})
     tmp = path.with_name(path.stem + ".tmp" + path.suffix)
     meshio.write(tmp, mesh, file_format="vtu")
     os.replace(tmp, path)
@@ -604,17 +740,428 @@ def prepare(params, sec: Transport, auger: Auger, motion, gravity: float,
     return pack(params, sec, world, float(z0), gravity, progress)
 
 
+def tool_speed(motion) -> float:
+    """Peak axial tool speed: A 2 pi f for the sinusoid, max |dz/dt| of a sampled history."""
+    if motion.t_s is None:
+        return abs(motion.amplitude_m) * 2 * np.pi * motion.frequency_hz
+    return float(np.max(np.abs(np.diff(motion.z_m) / np.diff(motion.t_s))))
+
+
+def scene_speed(world, wmotion, motion, gravity) -> float:
+    """The scene's own speed: the largest of the flight rim speed |Omega| R_o, the peak tool
+    speed and the free-fall speed sqrt(2 g z_top) over the domain."""
+    return max(abs(wmotion.omega_rad_s) * world.geom.outer_radius, tool_speed(motion),
+               math.sqrt(2.0 * gravity * world.z_top))
+
+
+def watchdog_energy_scale(params, world, wmotion, motion, gravity, mass_total,
+                          mass_chip_max) -> float:
+    """Energy scale E_s of the transport watchdog (chips.engine.Watchdog stops a run when its
+    kinetic energy grows past watchdog_factor x (previous value + E_s) within one check):
+
+        E_s = M (max(g, 1e-3) z_top + (Omega R_o)^2 + v_tool^2) + 1/2 m_max v_imp^2
+
+    M the charge mass, m_max the largest chip, v_imp = chips.impact_velocity (the impact speed
+    the time step's Hertz limit is sized for). The first term is the energy of the scene's own
+    motions; the second admits one chip at the design impact speed, as when the tool releases
+    chips it had wedged against the borehole wall (docs/chips_checkpoint.md, "Watchdog case":
+    without it a run at g = 0 and f = 0 was stopped by a physical event). A chip faster than
+    sqrt(factor) v_imp within one check is beyond what the time step resolves: stopped."""
+    return float(mass_total * (max(gravity, 1e-3) * world.z_top
+                               + (abs(wmotion.omega_rad_s) * world.geom.outer_radius) ** 2
+                               + tool_speed(motion) ** 2)
+                 + 0.5 * mass_chip_max * params.impact_velocity ** 2)
+
+
+def blow_up_context(exc, sim, world, wmotion, live):
+    """The watchdog's BlowUpError with where the fastest chip is (radius from the axis, height,
+    distance to the borehole wall and to the tool) - what a user needs to see what happened."""
+    from ..engine import BlowUpError
+    s, k = fastest(sim.v, live)
+    if k < 0:
+        return exc
+    x = sim.x[k]
+    rho = math.hypot(x[0], x[1])
+    aug = sim.augers[0]
+    xt = A.world_to_tool(x[0], x[1], x[2], aug.phi, aug.ztool)
+    d_tool = A.auger_distance(xt[0], xt[1], xt[2], aug.g)[0] - sim.r[k]
+    msg = (f"{exc.reason}; fastest chip sphere {int(sim.ids[k])} (radius {sim.r[k]:.3g} m) at "
+           f"{s:.3g} m/s, {rho:.3g} m from the axis, z = {x[2]:.3g} m, gap to the borehole "
+           f"wall {world.r_hole - rho - sim.r[k]:.3g} m, to the tool {d_tool:.3g} m (negative: "
+           f"overlap); the time step is sized for impacts up to chips.impact_velocity - see "
+           "docs/chips_checkpoint.md, Watchdog case")
+    return BlowUpError(exc.step, msg)
+
+
+# ------------------------------------------------------------------------ run + checkpoint
+class _Checkpointer:
+    """Observer: the run's checkpoint every `interval` steps (chips.checkpoint_interval)."""
+
+    def __init__(self, run, interval):
+        self.run = run
+        self.interval = interval
+
+    def __call__(self, sim):
+        self.run.write_checkpoint()
+
+
+CHECKPOINT_NAME = "chips_checkpoint.npz"
+
+
+class Run:
+    """One transport run after packing - the engine, the tool, the samplers, the frame writer -
+    advanced to t_end by `advance`, turned into the output dict by `finish`. `write_checkpoint`
+    stores everything `from_checkpoint` needs to continue it so that, at the same thread count,
+    the continuation equals the uninterrupted run bit for bit (the engine state with contact,
+    wall and neighbour lists; the auger's contact history and load accumulator; parked chips;
+    bond state; the discharge ledger and every sampled series; the frame index)."""
+
+    fidelity = "spheres"
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
+        self.session_t0 = None
+        self.resumed_at = list(getattr(self, "resumed_at", []))
+        self.speed = _SpeedMonitor(self.params.watchdog_interval, self.live_spheres,
+                                   self.world.r_hole, getattr(self, "speed_rec", None),
+                                   self.crush, self.sec.crush_overlap)
+
+    # -- running
+    def observers(self):
+        obs = [self.sampler, self.speed]
+        if self.frames is not None:
+            obs.append(self.frames)
+        if self.output_dir and self.params.checkpoint_interval > 0:
+            obs.append(_Checkpointer(self, self.params.checkpoint_interval))
+        return obs
+
+    def live_spheres(self, sim):
+        return ~self.sink.parked[sim.ids]
+
+    def crush(self, sim, idx):
+        """The crushing rule (Transport.crush_overlap): the spheres `idx` (current order) are
+        crushed - recorded as having left below z_d (fines stay in the hole), parked."""
+        ids = np.unique(sim.ids[idx])
+        smp = self.sampler
+        smp.ledger.record_exit(sim.time, ids, np.full(ids.size, smp.ledger.z_d - 1.0))
+        smp.crushed += int(ids.size)
+        smp.crushed_kg += float(smp.ledger.mass[ids].sum())
+        smp._park(sim, ids)
+
+    def advance(self, progress=None, label="transport"):
+        sim = self.sim
+        done = sim.step_count
+        todo = max(0, self.nsteps - done)
+
+        def prog(frac, msg):
+            if progress is not None:
+                progress(0.1 + 0.9 * (done + frac * todo) / max(self.nsteps, 1),
+                         f"{label}: {msg}")
+
+        from ..engine import BlowUpError
+        self.session_t0 = time.perf_counter()
+        try:
+            wall = sim.run(todo, observers=self.observers(),
+                           progress=prog if progress else None, label="transport")
+        except BlowUpError as exc:
+            raise blow_up_context(exc, sim, self.world, self.wmotion,
+                                  self.live_spheres(sim)) from exc
+        self.run_wall += wall
+        self.session_t0 = None
+
+    # -- checkpoint
+    def checkpoint_path(self):
+        from pathlib import Path
+        return Path(self.output_dir) / CHECKPOINT_NAME
+
+    def _common_meta(self) -> tuple[dict, dict]:
+        from ..stage import params_to_dict
+        import dataclasses as dc
+        m = self.motion
+        run_wall = self.run_wall
+        if self.session_t0 is not None:
+            run_wall += time.perf_counter() - self.session_t0
+        meta = {"scene": "transport", "fidelity": self.fidelity,
+                "params": params_to_dict(self.params), "sec": dc.asdict(self.sec),
+                "auger": dc.asdict(self.auger), "gravity": self.gravity,
+                "motion": {"amplitude_m": m.amplitude_m, "frequency_hz": m.frequency_hz,
+                           "speed_rpm": m.speed_rpm, "history": m.t_s is not None},
+                "dt": self.dt, "lim": self.lim, "warnings": list(self.warnings),
+                "bed": self.bed, "n_chips": self.n_chips, "nsteps": self.nsteps,
+                "interval": self.interval, "step": int(self.sim.step_count),
+                "frames": self.frames.frames if self.frames is not None else [],
+                "frame_interval": self.frames.interval if self.frames is not None else 0,
+                "frames_dir": str(self.frames.folder) if self.frames is not None else "",
+                "run_wall_s": run_wall, "setup_wall_s": self.setup_wall,
+                "resumed_at": self.resumed_at, "stage": self.stage_meta}
+        arrays = {"tracked": self.tracked, "x0": self.x0, "mass": self.mass}
+        if m.t_s is not None:
+            arrays.update(motion_t_s=np.asarray(m.t_s, float), motion_z_m=np.asarray(m.z_m, float))
+        a, s = self.sampler.state()
+        arrays.update(a)
+        meta["sampler"] = s
+        meta["speed"] = self.speed.rec
+        return meta, arrays
+
+    def _engine(self) -> tuple[dict, dict]:
+        aug, sink = self.aug, self.sink
+        arrays = {"aug_cand": aug.cand, "aug_ahist": aug.ahist, "aug_acc": aug.acc,
+                  "aug_fa": aug.fa, "aug_ta": aug.ta, "sink_parked": sink.parked,
+                  "sink_idx": sink.idx, "chip_of": self.chip_of}
+        if self.bonds is not None:
+            b = self.bonds
+            arrays.update(bond_bi_id=b.bi_id, bond_bj_id=b.bj_id, bond_tab=b.tab,
+                          bond_state=b.state, bond_broken=b.broken, bond_bi=b.bi,
+                          bond_bj=b.bj)
+        return self.sim.state(), arrays
+
+    def write_checkpoint(self):
+        from .. import checkpoint
+        meta, arrays = self._common_meta()
+        st, a = self._engine()
+        arrays.update(a)
+        meta["arrays"] = arrays
+        path = self.checkpoint_path()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return checkpoint.save(path, st, meta)
+
+    @classmethod
+    def from_checkpoint(cls, st, meta, *, threads=None, output_dir=None) -> "Run":
+        """The run stored in a checkpoint (chips.checkpoint.load), ready to `advance`."""
+        ctx = _restore_context(meta, output_dir)
+        arr = meta["arrays"]
+        world, wmotion, params = ctx["world"], ctx["wmotion"], ctx["params"]
+        aug = MeasuredAugerWall(world.geom, wmotion, MAT_STEEL)
+        aug.cand = arr["aug_cand"].astype(np.int64)
+        aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
+        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        aug.acc = arr["aug_acc"].astype(np.float64)
+        aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
+        aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
+        sink = Sink(arr["sink_parked"].size)
+        sink.parked = arr["sink_parked"].astype(bool)
+        sink.idx = arr["sink_idx"].astype(np.int64)
+        bonds = None
+        hooks = []
+        if "bond_bi_id" in arr:
+            from .transport_bonded import BondHook
+            bonds = BondHook(arr["bond_bi_id"], arr["bond_bj_id"], arr["bond_tab"])
+            bonds.state = np.ascontiguousarray(arr["bond_state"], dtype=np.float64)
+            bonds.broken = np.ascontiguousarray(arr["bond_broken"], dtype=np.uint8)
+            bonds.bi = arr["bond_bi"].astype(np.int64)
+            bonds.bj = arr["bond_bj"].astype(np.int64)
+            hooks = [bonds]
+        sim = Simulation.from_state(st, world.materials, threads=threads,
+                                    augers=[aug, *hooks, sink])
+        for a in sim.augers:
+            a.advance(sim.time)
+        run = cls(**ctx["common"], world=world, wmotion=wmotion, sim=sim, aug=aug, sink=sink,
+                  bonds=bonds, chip_of=arr["chip_of"].astype(np.int64))
+        run.ledger = M.DischargeLedger(run.mass, run.z_d)
+        run.sampler = _Sampler(run.interval, world, run.ledger, sink, aug, run.tracked,
+                               run.sec.d_max, bonds)
+        run.sampler.restore(arr, meta["sampler"])
+        run.frames = _restore_frames(run, meta, run.live_spheres)
+        _check_list(run, sim, None)
+        return run
+
+    # -- result
+    def finish(self) -> dict:
+        sim, sampler, ledger, sink = self.sim, self.sampler, self.ledger, self.sink
+        params, sec, world, bed = self.params, self.sec, self.world, self.bed
+        nsteps, interval, n = self.nsteps, self.interval, self.mass.size
+        if nsteps % interval:
+            sampler(sim)
+        xf = sim.by_id("x")
+        r_id = sim.by_id("r")
+        live = ~sink.parked
+        bal = ledger.mass_balance(live)
+        total = bal["in_domain_kg"] + bal["left_above_kg"] + bal["left_below_kg"]
+        if not math.isclose(total, bal["total_kg"], rel_tol=1e-12):
+            raise RuntimeError(f"mass balance violated: {bal}")
+        t = np.array(sampler.t)
+        kre = np.array(sampler.kre)
+        td, kd = M.decimate(t, kre, sec.n_summary)
+        mz = np.array(sampler.mz)
+        fz = np.array(sampler.fz)
+        om = self.wmotion.omega_rad_s
+        load = -mz * (np.sign(om) if om != 0 else 1.0)
+        lim, dt, bonds = self.lim, self.dt, self.bonds
+        run_wall = self.run_wall
+        summary = {
+            "scene": "transport", "method": f"DEM hertz/history/{params.contact.rolling}, "
+            "analytic auger", "fidelity": sec.fidelity,
+            "K_re_final": float(kre[-1]), "K_re_t": {"t_s": td.tolist(), "value": kd.tolist()},
+            "z_d_m": self.z_d, "h_bed_m": sec.h_bed, "bed_top_m": bed["top"],
+            "t_end_s": float(sim.time), "n_chips": int(self.n_chips),
+            "n_spheres": int(n), "n_bonds": int(bonds.bi_id.size) if bonds is not None else 0,
+            "n_inserted": bed["n_inserted"], "charge_mass_kg": float(self.mass.sum()),
+            "discharged": int(ledger.left.sum() - sampler.leaks - sampler.crushed),
+            "leaked": int(sampler.leaks), "crushed": int(sampler.crushed),
+            "crushed_mass_kg": self.crushed_mass(), "mass_balance": bal,
+            "dt_s": dt, "rayleigh_dt_s": lim["rayleigh_dt_s"], "hertz_dt_s": lim["hertz_dt_s"],
+            "limit_dt_s": lim["limit_dt_s"], "steps": int(nsteps),
+            "packing_steps": bed["settle_steps"], "packing_time_s": bed["settle_time_s"],
+            "particle_steps_per_s": float(n * nsteps / run_wall) if run_wall > 0 else 0.0,
+            "mean_torque_nm": float(np.mean(load[1:])) if load.size > 1 else 0.0,
+            "mean_axial_force_n": float(np.mean(-fz[1:])) if fz.size > 1 else 0.0,
+            "omega_rad_s": om, "lifting_sense": int(world.geom.lifting_sense),
+            "z_flute_bottom_m": world.geom.z_bottom, "exit_height_m": world.z_exit,
+            "d_min_m": float(r_id.min() * 2), "d_max_m": float(r_id.max() * 2),
+            "broken_bonds": int(sampler.broken[-1]), "threads": sim.threads,
+            "neighbour_rebuilds": sim.rebuilds,
+            "run_wall_s": run_wall, "wall_s": self.setup_wall + run_wall,
+        }
+        warnings = list(self.warnings) + self.speed_summary(summary, t)
+        if self.resumed_at:
+            summary["resumed_at_steps"] = list(self.resumed_at)
+        if bonds is not None:
+            # bonds broken by the flow (parking breaks the bonds of discharged spheres too)
+            summary["K_re_basis"] = "sphere mass (bonded chips are followed fragment by fragment)"
+        return {"summary": summary, "warnings": warnings, "broken": np.array(sampler.broken),
+                "x": xf, "v": sim.by_id("v"),
+                "w": sim.by_id("w"), "r": r_id, "x0": self.x0, "mass": self.mass,
+                "parked": sink.parked.copy(), "t": t, "K_re": kre, "torque": load,
+                "axial_force": -fz, "n_in": np.array(sampler.n_in), "tracked": self.tracked,
+                "traj": np.array(sampler.traj).reshape(len(sampler.t), self.tracked.size, 3),
+                "t_left": ledger.t_left.copy(), "z_left": ledger.z_left.copy(),
+                "frames": self.frames.frames if self.frames else [], "geom": world.geom,
+                "r_hole": world.r_hole, "chip_of": self.chip_of}
+
+    def crushed_mass(self) -> float:
+        return float(self.sampler.crushed_kg)
+
+    def tool_end_min(self) -> float:
+        """Lowest height the tool end reaches (= the clearance)."""
+        g = self.world.geom
+        return g.z_bottom - g.tip_length + z_tool_min(self.motion, self.sec.t_end)
+
+    def speed_summary(self, summary, t) -> list:
+        """Summary keys of the fastest chip and the deepest contact of the run (checked every
+        watchdog_interval steps); warnings when a chip was ten times faster than the scene's
+        own motions (chips wedged by the tool, released) or a contact deeper than
+        OVERLAP_WARN of the sphere's radius (chips pinched: the Hertz contact has left its
+        range) - docs/chips_checkpoint.md, Watchdog case."""
+        rec = self.speed.rec
+        own = scene_speed(self.world, self.wmotion, self.motion, self.gravity)
+        summary["v_max_m_s"] = rec["v"]
+        summary["v_max_t_s"] = rec["t"]
+        summary["scene_speed_m_s"] = own
+        summary["max_overlap_ratio"] = rec["ov"]
+        summary["max_overlap_t_s"] = rec["ov_t"]
+        out = []
+        if rec["v"] > 10.0 * own:
+            out.append(f"chip sphere {rec['id']} reached {rec['v']:.3g} m/s at t = "
+                       f"{rec['t']:.4g} s ({rec['rho'] * 1e3:.3g} mm from the axis, z = "
+                       f"{rec['z'] * 1e3:.3g} mm), {rec['v'] / max(own, 1e-300):.3g} x the "
+                       f"scene's own speed {own:.3g} m/s: chips the tool had wedged or "
+                       "pinched, released or rattling (rigid tool motion, chips that do not "
+                       "crush; docs/chips_checkpoint.md, Watchdog case)")
+        crush = self.sec.crush_overlap
+        if self.sampler.crushed:
+            out.append(f"{self.sampler.crushed} chips ({self.crushed_mass() / self.mass.sum():.3g}"
+                       f" of the charge mass) crushed: a contact deeper than transport."
+                       f"crush_overlap = {crush:g} of the radius (counted as fines left in the "
+                       "hole; docs/chips_checkpoint.md, Watchdog case)")
+        if rec["ov"] > max(OVERLAP_WARN, 1.5 * crush):
+            out.append(f"chip sphere {rec['ov_id']} overlapped the {rec['ov_with']} by "
+                       f"{rec['ov']:.2f} of its radius at t = {rec['ov_t']:.4g} s "
+                       f"({rec['ov_rho'] * 1e3:.3g} mm from the axis, z = "
+                       f"{rec['ov_z'] * 1e3:.3g} mm; tool end at z >= "
+                       f"{self.tool_end_min() * 1e3:.3g} mm) (> "
+                       f"{OVERLAP_WARN}): chips pinched by the tool (rigid chips do not crush) - "
+                       "the Hertz contact is outside its range there (docs/chips_checkpoint.md, "
+                       "Watchdog case)")
+        return out
+
+
+#: overlap / radius beyond which the summary warns that chips were pinched (a 1 m/s impact of
+#: the reference chips overlaps by ~0.05 of the radius; Hertz theory assumes delta << R)
+OVERLAP_WARN = 0.25
+
+
+def _restore_context(meta, output_dir):
+    """Params, sections, motion, world and the run's scalars/arrays from a checkpoint."""
+    from .. import stage as S
+    from ..params import Params
+    pd = dict(meta["params"])
+    if output_dir is not None:
+        pd["output_dir"] = str(output_dir)
+    params = S.params_from_dict(Params, pd)
+    sec = S.params_from_dict(Transport, meta["sec"])
+    auger = S.params_from_dict(Auger, meta["auger"])
+    gravity = float(meta["gravity"])
+    arr = meta["arrays"]
+    mo = meta["motion"]
+    motion = S.ToolMotion(float(mo["amplitude_m"]), float(mo["frequency_hz"]),
+                          float(mo["speed_rpm"]),
+                          t_s=arr["motion_t_s"] if mo["history"] else None,
+                          z_m=arr["motion_z_m"] if mo["history"] else None)
+    world = build_world(params, sec, auger, motion)
+    wmotion = _Motion(motion, world.geom.lifting_sense, sec.t_end)
+    out_dir = str(output_dir) if output_dir is not None else (params.output_dir or None)
+    mass = arr["mass"].astype(np.float64)
+    common = dict(params=params, sec=sec, auger=auger, gravity=gravity, motion=motion,
+                  dt=float(meta["dt"]), lim=meta["lim"], warnings=list(meta["warnings"]),
+                  bed=meta["bed"], n_chips=int(meta["n_chips"]), nsteps=int(meta["nsteps"]),
+                  interval=int(meta["interval"]), tracked=arr["tracked"].astype(np.int64),
+                  x0=arr["x0"], mass=mass, z_d=sec.z_d if sec.z_d > 0 else sec.h_bed,
+                  output_dir=out_dir, run_wall=float(meta["run_wall_s"]),
+                  setup_wall=float(meta["setup_wall_s"]), stage_meta=meta.get("stage", {}),
+                  resumed_at=list(meta.get("resumed_at", [])) + [int(meta["step"])],
+                  speed_rec=meta["speed"])
+    return {"params": params, "world": world, "wmotion": wmotion, "common": common}
+
+
+def _restore_frames(run, meta, live):
+    """The frame writer of a resumed run; frames written before the checkpoint into another
+    folder are copied into this run's frames folder, so its .pvd index is complete."""
+    import shutil
+    from pathlib import Path
+    if not run.output_dir or not meta["frame_interval"]:
+        return None
+    folder = Path(run.output_dir) / "frames"
+    folder.mkdir(parents=True, exist_ok=True)
+    old = Path(meta["frames_dir"]) if meta["frames_dir"] else None
+    step = int(meta["step"])
+    kept = []
+    for t, name in meta["frames"]:
+        if int(name.rsplit("_", 1)[1].split(".")[0]) > step:
+            continue                    # written after the checkpoint: the resumed run rewrites it
+        if old is not None and old.resolve() != folder.resolve() and (old / name).is_file():
+            shutil.copy2(old / name, folder / name)
+        kept.append((t, name))
+    from ..output import write_pvd
+    write_pvd(folder / "transport.pvd", kept)
+    return _Frames(folder, int(meta["frame_interval"]), live, run.chip_of, kept)
+
+
+def _check_list(run, sim, owner):
+    """Independent check that the restored neighbour list holds every touching pair (STYLE.md:
+    re-run the neighbour search on resume); a list that does not is rebuilt (correct, no longer
+    bit-identical: said in the warnings)."""
+    from .. import checkpoint
+    own = None if owner is None else owner[sim.ids]
+    miss = checkpoint.missing_touching_pairs(sim.x, sim.r, sim.rowptr, sim.nbr, sim._list_half,
+                                             own)
+    if miss:
+        sim.rebuild()
+        run.warnings.append(f"resume: the stored neighbour list missed {miss} touching pairs; "
+                            "rebuilt (the continuation is correct but not bit-identical)")
+
+
 def run(params, sec: Transport, auger: Auger, gravity: float, motion, *, progress=None,
-        output_dir=None, bed: PK.Bed | None = None) -> dict:
+        output_dir=None, bed: PK.Bed | None = None, stage_meta=None) -> dict:
     """Pack (unless `bed`, a charge packed by `pack` for the same auger pose, is given), then
     run the transport scene for t_end. Returns a dict of arrays and the summary (the stage
-    wraps it in its Result). Fidelity "clumps" runs chips/scenes/transport_clumps.py."""
+    wraps it in its Result). Fidelity "clumps" runs chips/scenes/transport_clumps.py. With
+    `output_dir` and chips.checkpoint_interval > 0 the run checkpoints itself (`resume`)."""
     if sec.fidelity == "clumps":
         if bed is not None:
             raise ValueError("bed: a sphere charge cannot start a clump run (fidelity = clumps)")
         from . import transport_clumps
         return transport_clumps.run(params, sec, auger, gravity, motion, progress=progress,
-                                    output_dir=output_dir)
+                                    output_dir=output_dir, stage_meta=stage_meta)
     wall0 = time.perf_counter()
     if not (math.isfinite(gravity) and gravity >= 0):
         raise ValueError(f"gravity = {gravity} m/s^2: allowed: >= 0 and finite")
@@ -629,12 +1176,13 @@ def run(params, sec: Transport, auger: Auger, gravity: float, motion, *, progres
 
     bonds = None
     n_chips = None
+    chip_of = None
     if sec.fidelity == "bonded":
         if bed is not None:
             raise ValueError("bed: a sphere charge cannot start a bonded run")
         from . import transport_bonded
-        bed, bonds, n_chips = transport_bonded.pack(params, sec, world, z0, gravity,
-                                                    _module(), prog_pack if progress else None)
+        bed, bonds, n_chips, chip_of = transport_bonded.pack(
+            params, sec, world, z0, gravity, _module(), prog_pack if progress else None)
     elif bed is None:
         bed = pack(params, sec, world, z0, gravity, prog_pack if progress else None)
     elif not math.isclose(bed.z_bottom, world.geom.z_bottom, rel_tol=0, abs_tol=1e-12):
@@ -643,17 +1191,19 @@ def run(params, sec: Transport, auger: Auger, gravity: float, motion, *, progres
                          "a bed packed for the same tool pose")
     x, r = bed.x, bed.r
     n = r.size
+    if chip_of is None:
+        chip_of = np.arange(n, dtype=np.int64)
     mass = world.materials[MAT_CHIP].density * 4.0 / 3.0 * np.pi * r ** 3
     dt, lim, warnings = time_step(params, world, r, mass)
     if wmotion.periodic:
         warnings = list(warnings) + [
             f"tool history covers {wmotion.period[1]:.4g} s from t = {wmotion.period[0]:.4g} s; "
-            f"the drift between its ends removed and repeated periodically over t_end = {sec.t_end:.4g}"
-            f" s (step at each wrap {wmotion.jump_m:.3g} m)"]
-    wmax = abs(wmotion.omega_rad_s) * world.geom.outer_radius
-    vt = abs(motion.amplitude_m) * 2 * np.pi * motion.frequency_hz if motion.t_s is None else \
-        float(np.max(np.abs(np.diff(motion.z_m) / np.diff(motion.t_s))))
-    scale = float(mass.sum() * (max(gravity, 1e-3) * world.z_top + wmax ** 2 + vt ** 2))
+            f"the drift between its ends removed and repeated periodically over t_end = "
+            f"{sec.t_end:.4g} s (step at each wrap {wmotion.jump_m:.3g} m)"]
+    m_chip = np.zeros(int(chip_of.max()) + 1)
+    np.add.at(m_chip, chip_of, mass)
+    scale = watchdog_energy_scale(params, world, wmotion, motion, gravity, float(mass.sum()),
+                                  float(m_chip.max()))
     sim, aug, sink = _sim(params, world, x, r, wmotion, gravity, dt, scale,
                           hooks=[bonds] if bonds is not None else [])
     if bonds is not None:
@@ -671,75 +1221,50 @@ def run(params, sec: Transport, auger: Auger, gravity: float, motion, *, progres
     interval = max(1, int(round(sec.sample_dt / dt)))
     sampler = _Sampler(interval, world, ledger, sink, aug, tracked, sec.d_max, bonds)
     sampler(sim)                       # t = 0 sample
-    obs = [sampler]
-    frames = None
+    bed_meta = {"top": float(bed.top), "n_inserted": int(bed.n_inserted),
+                "settle_steps": int(bed.settle_steps), "settle_time_s": float(bed.settle_time_s)}
+    R = Run(params=params, sec=sec, auger=auger, gravity=float(gravity), motion=motion,
+            world=world, wmotion=wmotion, sim=sim, aug=aug, sink=sink, bonds=bonds,
+            ledger=ledger, sampler=sampler, frames=None, tracked=tracked, interval=interval,
+            nsteps=int(math.ceil(sec.t_end / dt)), dt=dt, lim=lim, warnings=list(warnings),
+            bed=bed_meta, x0=x, mass=mass, z_d=z_d,
+            n_chips=int(n if n_chips is None else n_chips), chip_of=chip_of,
+            output_dir=output_dir or None, run_wall=0.0, setup_wall=0.0,
+            stage_meta=dict(stage_meta or {}))
     if output_dir and sec.frame_dt > 0:
-        frames = _Frames(output_dir + "/frames", max(1, int(round(sec.frame_dt / dt))), sink)
-        frames(sim)
-        obs.append(frames)
-    nsteps = int(math.ceil(sec.t_end / dt))
+        R.frames = _Frames(output_dir + "/frames", max(1, int(round(sec.frame_dt / dt))),
+                           R.live_spheres, chip_of)
+        R.frames(sim)
+    R.setup_wall = time.perf_counter() - wall0
+    R.advance(progress)
+    return R.finish()
 
-    def prog(frac, msg):
-        if progress is not None:
-            progress(0.1 + 0.9 * frac, f"transport: {msg}")
 
-    run_wall = sim.run(nsteps, observers=obs, progress=prog if progress else None,
-                       label="transport")
-    if nsteps % interval:
-        sampler(sim)
-    xf = sim.by_id("x")
-    live = ~sink.parked
-    bal = ledger.mass_balance(live)
-    total = bal["in_domain_kg"] + bal["left_above_kg"] + bal["left_below_kg"]
-    if not math.isclose(total, bal["total_kg"], rel_tol=1e-12):
-        raise RuntimeError(f"mass balance violated: {bal}")
-    t = np.array(sampler.t)
-    kre = np.array(sampler.kre)
-    td, kd = M.decimate(t, kre, sec.n_summary)
-    mz = np.array(sampler.mz)
-    fz = np.array(sampler.fz)
-    om = wmotion.omega_rad_s
-    load = -mz * (np.sign(om) if om != 0 else 1.0)
-    summary = {
-        "scene": "transport", "method": f"DEM hertz/history/{params.contact.rolling}, "
-        "analytic auger", "fidelity": sec.fidelity,
-        "K_re_final": float(kre[-1]), "K_re_t": {"t_s": td.tolist(), "value": kd.tolist()},
-        "z_d_m": z_d, "h_bed_m": sec.h_bed, "bed_top_m": bed.top,
-        "t_end_s": float(sim.time), "n_chips": int(n if n_chips is None else n_chips),
-        "n_spheres": int(n), "n_bonds": int(bonds.bi_id.size) if bonds is not None else 0,
-        "n_inserted": bed.n_inserted, "charge_mass_kg": float(mass.sum()),
-        "discharged": int(ledger.left.sum() - sampler.leaks), "leaked": int(sampler.leaks),
-        "mass_balance": bal,
-        "dt_s": dt, "rayleigh_dt_s": lim["rayleigh_dt_s"], "hertz_dt_s": lim["hertz_dt_s"],
-        "limit_dt_s": lim["limit_dt_s"], "steps": int(nsteps),
-        "packing_steps": bed.settle_steps, "packing_time_s": bed.settle_time_s,
-        "particle_steps_per_s": float(n * nsteps / run_wall) if run_wall > 0 else 0.0,
-        "mean_torque_nm": float(np.mean(load[1:])) if load.size > 1 else 0.0,
-        "mean_axial_force_n": float(np.mean(-fz[1:])) if fz.size > 1 else 0.0,
-        "omega_rad_s": om, "lifting_sense": int(sense),
-        "z_flute_bottom_m": world.geom.z_bottom, "exit_height_m": world.z_exit,
-        "d_min_m": float(r.min() * 2), "d_max_m": float(r.max() * 2),
-        "broken_bonds": int(sampler.broken[-1]), "threads": sim.threads,
-        "neighbour_rebuilds": sim.rebuilds,
-        "run_wall_s": run_wall, "wall_s": time.perf_counter() - wall0,
-    }
-    if bonds is not None:
-        # bonds broken by the flow (parking breaks the bonds of discharged spheres too)
-        summary["K_re_basis"] = "sphere mass (bonded chips are followed fragment by fragment)"
-    return {"summary": summary, "warnings": warnings, "broken": np.array(sampler.broken),
-            "x": xf, "v": sim.by_id("v"),
-            "w": sim.by_id("w"), "r": sim.by_id("r"), "x0": x, "mass": mass,
-            "parked": sink.parked.copy(), "t": t, "K_re": kre, "torque": load,
-            "axial_force": -fz, "n_in": np.array(sampler.n_in), "tracked": tracked,
-            "traj": np.array(sampler.traj).reshape(len(sampler.t), tracked.size, 3),
-            "t_left": ledger.t_left.copy(), "z_left": ledger.z_left.copy(),
-            "frames": frames.frames if frames else [], "geom": world.geom,
-            "r_hole": world.r_hole}
+def resume(checkpoint_path, *, progress=None, threads=None, output_dir=None) -> tuple:
+    """Continue a transport run from its checkpoint to t_end: (output dict as `run` returns
+    it, the resumed Run: its params, motion and stage_meta). Same thread count ->
+    bit-identical to the uninterrupted run."""
+    from .. import checkpoint
+    st, meta = checkpoint.load(checkpoint_path)
+    return resume_loaded(st, meta, progress=progress, threads=threads, output_dir=output_dir)
+
+
+def resume_loaded(st, meta, *, progress=None, threads=None, output_dir=None) -> tuple:
+    if meta.get("scene") != "transport":
+        raise ValueError(f"checkpoint scene = {meta.get('scene')!r}: allowed: 'transport'")
+    if meta["fidelity"] == "clumps":
+        from . import transport_clumps
+        R = transport_clumps.ClumpRun.from_checkpoint(st, meta, threads=threads,
+                                                      output_dir=output_dir)
+    else:
+        R = Run.from_checkpoint(st, meta, threads=threads, output_dir=output_dir)
+    R.advance(progress)
+    return R.finish(), R
 
 
 # ------------------------------------------------------------------------ export
 def export(folder, *, t, k_re, torque, axial_force, traj, tracked, x, v, r, parked, geom,
-           r_hole, z_d, n_in=None, broken=None) -> list:
+           r_hole, z_d, n_in=None, broken=None, chip_of=None) -> list:
     """K_re(t) CSV + PNG, tool load CSV, trajectories PNG (x, y, z vs t and 3-D), the final
     chips as VTU coloured by axial velocity, the auger surface VTU (world frame at t = 0)."""
     from pathlib import Path
@@ -799,7 +1324,8 @@ def export(folder, *, t, k_re, torque, axial_force, traj, tracked, x, v, r, park
     live = ~np.asarray(parked, bool)
     ids = np.flatnonzero(live)
     out.append(write_chips_vtu(folder / "chips_final.vtu", np.asarray(x)[live],
-                               np.asarray(r)[live], np.asarray(v)[live], ids))
+                               np.asarray(r)[live], np.asarray(v)[live], ids,
+                               None if chip_of is None else np.asarray(chip_of)[live]))
     p = folder / "auger_surface.vtu"
     A.write_auger_vtu(geom, p)
     out.append(p)

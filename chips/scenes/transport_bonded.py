@@ -99,7 +99,7 @@ def bounding_unit(shape) -> float:
 
 
 def pack(params, sec, world, z0, gravity, T, progress=None):
-    """(Bed of spheres, BondHook) - module docstring."""
+    """(Bed of spheres, BondHook, number of chips, chip of each sphere) - module docstring."""
     import math
 
     from .. import psd as P
@@ -138,4 +138,5 @@ def pack(params, sec, world, z0, gravity, T, progress=None):
                  settle_time_s=sim.time, settle_steps=steps, z_bottom=world.geom.z_bottom,
                  seed=int(params.seed))
     hook = BondHook(new_id[bi[bk]], new_id[bj[bk]], tab[bk])   # formed anew, unloaded
-    return bed, hook, int(keep_chip.sum())
+    new_chip = np.cumsum(keep_chip) - 1
+    return bed, hook, int(keep_chip.sum()), new_chip[owner[keep]].astype(np.int64)

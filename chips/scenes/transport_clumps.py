@@ -14,7 +14,12 @@ sphere does not fit between shaft and borehole is not inserted (the effective PS
 
 K_re uses each chip's centre of mass. A chip leaves the flute when its centre of mass rises
 above the exit height; it is then frozen (not integrated) at a parking slot outside the
-borehole, so its spheres never touch anything again.
+borehole, so its spheres never touch anything again (also a chip crushed by the crushing rule,
+counted as not removed).
+
+Checkpoint/resume (`ClumpRun`): the engine state plus the rigid-body arrays (`CLUMP_STATE`);
+the restored neighbour list is checked owner-aware (pairs inside a clump are not in it). VTU
+frames: the spheres of the chips in the domain with their chip id (docs/chips_checkpoint.md).
 """
 from __future__ import annotations
 
@@ -163,13 +168,23 @@ def pack(params, sec, world, z0, gravity, progress=None) -> Charge:
     return out
 
 
-class _Sampler:
-    def __init__(self, interval, world, ledger, aug, tracked, d_max, charge):
+class _Sampler(T._Sampler):
+    """Observer (clumps): discharge/leak check by centre of mass, K_re, tool load, tracked
+    trajectories of the centres of mass. A discharged chip is frozen at a
+    parking slot outside the borehole."""
+
+    SERIES = ("t", "kre", "mz", "fz", "traj", "n_in")
+
+    def __init__(self, interval, world, ledger, aug, tracked, d_max, owner):
         self.interval = interval
         self.world, self.ledger, self.aug, self.tracked = world, ledger, aug, tracked
-        self.ch = charge
-        self.t, self.kre, self.mz, self.fz, self.traj, self.n_in = [], [], [], [], [], []
+        self.owner = owner
+        for k in self.SERIES:
+            setattr(self, k, [])
+        self.broken = []
         self.leaks = 0
+        self.crushed = 0
+        self.crushed_kg = 0.0
         self.slot = 0
         self.pitch = 2.5 * d_max
         self.park_z = world.z_top + 4 * d_max
@@ -179,7 +194,7 @@ class _Sampler:
         live = ~sim.frozen
         xs = sim.by_id("x")
         rs = sim.by_id("r")
-        own = self.ch.owner
+        own = self.owner
         out_s = (np.hypot(xs[:, 0], xs[:, 1]) > self.world.r_hole + 0.5 * rs) | \
             (xs[:, 2] < -0.5 * rs)
         leak_b = np.zeros(sim.nb, bool)
@@ -192,16 +207,7 @@ class _Sampler:
         if il.size:
             self.ledger.record_exit(sim.time, il, np.minimum(com[il, 2], self.ledger.z_d - 1.0))
             self.leaks += int(il.size)
-        for b in np.concatenate([iu, il]):
-            row, col = divmod(self.slot, 32)
-            self.slot += 1
-            sim.com[b] = [self.world.r_hole + 3 * self.pitch + col * self.pitch,
-                          row * self.pitch, self.park_z]
-            sim.vel[b] = 0.0
-            sim.lw[b] = 0.0
-            sim.frozen[b] = True
-        if iu.size or il.size:
-            sim._spheres()
+        self.park(sim, np.concatenate([iu, il]))
         z = np.where(sim.frozen, np.nan, com[:, 2])
         self.t.append(sim.time)
         self.kre.append(self.ledger.k_re(z))
@@ -211,8 +217,150 @@ class _Sampler:
         self.traj.append(np.where(sim.frozen[self.tracked, None], np.nan, com[self.tracked]))
         self.n_in.append(int((~sim.frozen).sum()))
 
+    def park(self, sim, bodies):
+        """Freeze the bodies at parking slots outside the borehole (never touched again)."""
+        for b in bodies:
+            row, col = divmod(self.slot, 32)
+            self.slot += 1
+            sim.com[b] = [self.world.r_hole + 3 * self.pitch + col * self.pitch,
+                          row * self.pitch, self.park_z]
+            sim.vel[b] = 0.0
+            sim.lw[b] = 0.0
+            sim.frozen[b] = True
+        if len(bodies):
+            sim._spheres()
 
-def run(params, sec, auger, gravity, motion, *, progress=None, output_dir=None) -> dict:
+
+class _ResumedClumps(ClumpSimulation):
+    """A ClumpSimulation rebuilt from a checkpoint (`ClumpRun.from_checkpoint`): the engine's
+    own list check expects the pairs inside a clump, which a clump list leaves out - the
+    resumed run checks its list with `transport._check_list` (owner-aware) instead."""
+
+    def _verify_list(self):
+        pass
+
+
+#: the rigid-body arrays of a ClumpSimulation beyond the engine's own state (checkpointed)
+CLUMP_STATE = ("com", "quat", "bmass", "binv", "binertia", "vel", "lw", "frozen", "owner_id",
+               "offsets_id", "omega", "bforce", "btorque", "_own", "_off")
+
+
+class ClumpRun(T.Run):
+    """A transport run of rigid clumps (`transport.Run`; engine ClumpSimulation)."""
+
+    fidelity = "clumps"
+
+    def live_spheres(self, sim):
+        return ~sim.frozen[sim._own]
+
+    def crush(self, sim, idx):
+        """The crushing rule for clumps: the chips (bodies) of the spheres `idx` are crushed."""
+        bodies = np.unique(sim._own[idx])
+        bodies = bodies[~sim.frozen[bodies]]
+        smp = self.sampler
+        smp.ledger.record_exit(sim.time, bodies, np.full(bodies.size, smp.ledger.z_d - 1.0))
+        smp.crushed += int(bodies.size)
+        smp.crushed_kg += float(smp.ledger.mass[bodies].sum())
+        smp.park(sim, bodies)
+
+    def _engine(self):
+        aug = self.aug
+        arrays = {"aug_cand": aug.cand, "aug_ahist": aug.ahist, "aug_acc": aug.acc,
+                  "aug_fa": aug.fa, "aug_ta": aug.ta}
+        for k in CLUMP_STATE:
+            arrays["clump" + k] = getattr(self.sim, k)
+        return self.sim.state(), arrays
+
+    @classmethod
+    def from_checkpoint(cls, st, meta, *, threads=None, output_dir=None) -> "ClumpRun":
+        ctx = T._restore_context(meta, output_dir)
+        arr = meta["arrays"]
+        world, wmotion = ctx["world"], ctx["wmotion"]
+        aug = T.MeasuredAugerWall(world.geom, wmotion, T.MAT_STEEL)
+        aug.cand = arr["aug_cand"].astype(np.int64)
+        aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
+        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        aug.acc = arr["aug_acc"].astype(np.float64)
+        aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
+        aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
+        sim = _ResumedClumps.from_state(st, world.materials, threads=threads, augers=[aug])
+        for k in CLUMP_STATE:
+            a = arr["clump" + k]
+            setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen" else a.dtype))
+        sim.nb = int(sim.com.shape[0])
+        aug.advance(sim.time)
+        run = cls(**ctx["common"], world=world, wmotion=wmotion, sim=sim, aug=aug, sink=None,
+                  bonds=None, chip_of=sim.owner_id.copy())
+        run.ledger = M.DischargeLedger(run.mass, run.z_d)
+        run.sampler = _Sampler(run.interval, world, run.ledger, aug, run.tracked, run.sec.d_max,
+                               sim.owner_id)
+        run.sampler.restore(arr, meta["sampler"])
+        run.frames = T._restore_frames(run, meta, run.live_spheres)
+        T._check_list(run, sim, sim.owner_id)
+        return run
+
+    def finish(self) -> dict:
+        sim, sampler, ledger = self.sim, self.sampler, self.ledger
+        params, sec, world, bed = self.params, self.sec, self.world, self.bed
+        nsteps, interval, nb = self.nsteps, self.interval, self.mass.size
+        if nsteps % interval:
+            sampler(sim)
+        live = ~sim.frozen
+        bal = ledger.mass_balance(live)
+        t = np.array(sampler.t)
+        kre = np.array(sampler.kre)
+        td, kd = M.decimate(t, kre, sec.n_summary)
+        mz, fz = np.array(sampler.mz), np.array(sampler.fz)
+        om = self.wmotion.omega_rad_s
+        load = -mz * (np.sign(om) if om != 0 else 1.0)
+        d_eq = (6 * self.mass / (world.materials[T.MAT_CHIP].density * np.pi)) ** (1 / 3)
+        ns = sim.n
+        lim, dt, run_wall = self.lim, self.dt, self.run_wall
+        summary = {
+            "scene": "transport", "method": f"DEM hertz/history/{params.contact.rolling}, rigid "
+            "three-sphere clumps (NO_SQUISH), analytic auger", "fidelity": "clumps",
+            "clump_shape": sec.clump_shape, "clump_spacing": sec.clump_spacing,
+            "clump_naive_mass_error": float(bed["naive_mass_error"]),
+            "K_re_final": float(kre[-1]), "K_re_t": {"t_s": td.tolist(), "value": kd.tolist()},
+            "z_d_m": self.z_d, "h_bed_m": sec.h_bed,
+            "bed_top_m": bed["top"],
+            "t_end_s": float(sim.time), "n_chips": int(nb), "n_spheres": int(ns),
+            "n_inserted": int(bed["n_inserted"]), "charge_mass_kg": float(self.mass.sum()),
+            "discharged": int(ledger.left.sum() - sampler.leaks - sampler.crushed),
+            "leaked": int(sampler.leaks), "crushed": int(sampler.crushed),
+            "crushed_mass_kg": self.crushed_mass(), "mass_balance": bal, "dt_s": dt,
+            "rayleigh_dt_s": lim["rayleigh_dt_s"],
+            "hertz_dt_s": lim["hertz_dt_s"], "limit_dt_s": lim["limit_dt_s"],
+            "steps": int(nsteps),
+            "packing_steps": int(bed["settle_steps"]),
+            "packing_time_s": float(bed["settle_time_s"]),
+            "particle_steps_per_s": float(ns * nsteps / run_wall) if run_wall > 0 else 0.0,
+            "chip_steps_per_s": float(nb * nsteps / run_wall) if run_wall > 0 else 0.0,
+            "mean_torque_nm": float(np.mean(load[1:])) if load.size > 1 else 0.0,
+            "mean_axial_force_n": float(np.mean(-fz[1:])) if fz.size > 1 else 0.0,
+            "omega_rad_s": om, "lifting_sense": int(world.geom.lifting_sense),
+            "z_flute_bottom_m": world.geom.z_bottom, "exit_height_m": world.z_exit,
+            "d_min_m": float(d_eq.min()), "d_max_m": float(d_eq.max()),
+            "broken_bonds": 0, "threads": sim.threads, "neighbour_rebuilds": sim.rebuilds,
+            "run_wall_s": run_wall, "wall_s": self.setup_wall + run_wall,
+        }
+        warnings = list(self.warnings) + self.speed_summary(summary, t)
+        if self.resumed_at:
+            summary["resumed_at_steps"] = list(self.resumed_at)
+        parked_s = sim.frozen[sim.owner_id]
+        return {"summary": summary, "warnings": warnings, "x": sim.by_id("x"),
+                "v": sim.by_id("v"), "w": sim.by_id("w"), "r": sim.by_id("r"), "x0": self.x0,
+                "mass": self.mass, "parked": parked_s, "parked_chips": sim.frozen.copy(),
+                "com": sim.com.copy(), "t": t, "K_re": kre, "torque": load, "axial_force": -fz,
+                "n_in": np.array(sampler.n_in), "tracked": self.tracked,
+                "traj": np.array(sampler.traj).reshape(len(sampler.t), self.tracked.size, 3),
+                "t_left": ledger.t_left.copy(), "z_left": ledger.z_left.copy(),
+                "frames": self.frames.frames if self.frames else [], "geom": world.geom,
+                "r_hole": world.r_hole, "chip_of": sim.owner_id.copy()}
+
+
+def run(params, sec, auger, gravity, motion, *, progress=None, output_dir=None,
+        stage_meta=None) -> dict:
     wall0 = time.perf_counter()
     if not (math.isfinite(gravity) and gravity >= 0):
         raise ValueError(f"gravity = {gravity} m/s^2: allowed: >= 0 and finite")
@@ -231,10 +379,8 @@ def run(params, sec, auger, gravity, motion, *, progress=None, output_dir=None) 
         warnings = list(warnings) + [f"tool history: linear drift removed, repeated "
                                      f"periodically over t_end = {sec.t_end:.4g} s (step at "
                                      f"each wrap {wmotion.jump_m:.3g} m)"]
-    wmax = abs(wmotion.omega_rad_s) * world.geom.outer_radius
-    vt = abs(motion.amplitude_m) * 2 * np.pi * motion.frequency_hz if motion.t_s is None else \
-        float(np.max(np.abs(np.diff(motion.z_m) / np.diff(motion.t_s))))
-    scale = float(ch.mass.sum() * (max(gravity, 1e-3) * world.z_top + wmax ** 2 + vt ** 2))
+    scale = T.watchdog_energy_scale(params, world, wmotion, motion, gravity,
+                                    float(ch.mass.sum()), float(ch.mass.max()))
     sim, aug = _sim(params, world, ch, wmotion, gravity, dt, scale)
     z_d = sec.z_d if sec.z_d > 0 else sec.h_bed
     ledger = M.DischargeLedger(ch.mass, z_d)
@@ -243,60 +389,23 @@ def run(params, sec, auger, gravity, motion, *, progress=None, output_dir=None) 
     tracked = np.unique(np.linspace(0, nb - 1, ntr).round().astype(np.int64)) if ntr else \
         np.zeros(0, np.int64)
     interval = max(1, int(round(sec.sample_dt / dt)))
-    sampler = _Sampler(interval, world, ledger, aug, tracked, sec.d_max, ch)
+    sampler = _Sampler(interval, world, ledger, aug, tracked, sec.d_max, ch.owner)
     x0 = sim.com.copy()
-    bed_top = float(np.max(sim.x[:, 2] + sim.r))
+    bed = {"top": float(np.max(sim.x[:, 2] + sim.r)), "n_inserted": int(ch.n_inserted),
+           "settle_steps": int(ch.settle_steps), "settle_time_s": float(ch.settle_time),
+           "naive_mass_error": float(ch.template.naive_error["mass"])}
     sampler(sim)
-    nsteps = int(math.ceil(sec.t_end / dt))
-
-    def prog(frac, msg):
-        if progress is not None:
-            progress(0.1 + 0.9 * frac, f"transport (clumps): {msg}")
-
-    run_wall = sim.run(nsteps, observers=[sampler], progress=prog if progress else None,
-                       label="transport")
-    if nsteps % interval:
-        sampler(sim)
-    live = ~sim.frozen
-    bal = ledger.mass_balance(live)
-    t = np.array(sampler.t)
-    kre = np.array(sampler.kre)
-    td, kd = M.decimate(t, kre, sec.n_summary)
-    mz, fz = np.array(sampler.mz), np.array(sampler.fz)
-    om = wmotion.omega_rad_s
-    load = -mz * (np.sign(om) if om != 0 else 1.0)
-    d_eq = (6 * ch.mass / (world.materials[T.MAT_CHIP].density * np.pi)) ** (1 / 3)
-    ns = ch.radius.size
-    summary = {
-        "scene": "transport", "method": f"DEM hertz/history/{params.contact.rolling}, rigid "
-        "three-sphere clumps (NO_SQUISH), analytic auger", "fidelity": "clumps",
-        "clump_shape": sec.clump_shape, "clump_spacing": sec.clump_spacing,
-        "clump_naive_mass_error": float(ch.template.naive_error["mass"]),
-        "K_re_final": float(kre[-1]), "K_re_t": {"t_s": td.tolist(), "value": kd.tolist()},
-        "z_d_m": z_d, "h_bed_m": sec.h_bed,
-        "bed_top_m": bed_top,
-        "t_end_s": float(sim.time), "n_chips": int(nb), "n_spheres": int(ns),
-        "n_inserted": int(ch.n_inserted), "charge_mass_kg": float(ch.mass.sum()),
-        "discharged": int(ledger.left.sum() - sampler.leaks), "leaked": int(sampler.leaks),
-        "mass_balance": bal, "dt_s": dt, "rayleigh_dt_s": lim["rayleigh_dt_s"],
-        "hertz_dt_s": lim["hertz_dt_s"], "limit_dt_s": lim["limit_dt_s"], "steps": int(nsteps),
-        "packing_steps": int(ch.settle_steps), "packing_time_s": float(ch.settle_time),
-        "particle_steps_per_s": float(ns * nsteps / run_wall) if run_wall > 0 else 0.0,
-        "chip_steps_per_s": float(nb * nsteps / run_wall) if run_wall > 0 else 0.0,
-        "mean_torque_nm": float(np.mean(load[1:])) if load.size > 1 else 0.0,
-        "mean_axial_force_n": float(np.mean(-fz[1:])) if fz.size > 1 else 0.0,
-        "omega_rad_s": om, "lifting_sense": int(sense),
-        "z_flute_bottom_m": world.geom.z_bottom, "exit_height_m": world.z_exit,
-        "d_min_m": float(d_eq.min()), "d_max_m": float(d_eq.max()),
-        "broken_bonds": 0, "threads": sim.threads, "neighbour_rebuilds": sim.rebuilds,
-        "run_wall_s": run_wall, "wall_s": time.perf_counter() - wall0,
-    }
-    parked_s = sim.frozen[ch.owner]
-    return {"summary": summary, "warnings": warnings, "x": sim.by_id("x"), "v": sim.by_id("v"),
-            "w": sim.by_id("w"), "r": sim.by_id("r"), "x0": x0, "mass": ch.mass,
-            "parked": parked_s, "parked_chips": sim.frozen.copy(), "com": sim.com.copy(),
-            "t": t, "K_re": kre, "torque": load, "axial_force": -fz,
-            "n_in": np.array(sampler.n_in), "tracked": tracked,
-            "traj": np.array(sampler.traj).reshape(len(sampler.t), tracked.size, 3),
-            "t_left": ledger.t_left.copy(), "z_left": ledger.z_left.copy(), "frames": [],
-            "geom": world.geom, "r_hole": world.r_hole}
+    R = ClumpRun(params=params, sec=sec, auger=auger, gravity=float(gravity), motion=motion,
+                 world=world, wmotion=wmotion, sim=sim, aug=aug, sink=None, bonds=None,
+                 ledger=ledger, sampler=sampler, frames=None, tracked=tracked,
+                 interval=interval, nsteps=int(math.ceil(sec.t_end / dt)), dt=dt, lim=lim,
+                 warnings=list(warnings), bed=bed, x0=x0, mass=ch.mass, z_d=z_d, n_chips=nb,
+                 chip_of=ch.owner.copy(), output_dir=output_dir or None, run_wall=0.0,
+                 setup_wall=0.0, stage_meta=dict(stage_meta or {}))
+    if output_dir and sec.frame_dt > 0:
+        R.frames = T._Frames(output_dir + "/frames", max(1, int(round(sec.frame_dt / dt))),
+                             R.live_spheres, ch.owner)
+        R.frames(sim)
+    R.setup_wall = time.perf_counter() - wall0
+    R.advance(progress, label="transport (clumps)")
+    return R.finish()
