@@ -33,6 +33,8 @@ from .model import (IX, IZF, IZB, IP, IVB, IC, IS, NX, K_GAP, K_STICK, K_ROCK_ON
                     K_NONE, NSLOT, NQF)
 
 ST_DONE, ST_MAXEV, ST_CHUNK, ST_FULL, ST_STALL = 0, 2, 3, 4, 5
+F_SNAP_M = 1e-15     # m: gap / rock functions this close to their threshold are at the event
+F_SNAP_N = 1e-12     # N: the same for the contact force of a stuck pair
 E_BOUNCE, E_STICK, E_RELEASE, E_ROCK_CLOSE, E_ROCK_OPEN = 0, 1, 2, 3, 4
 
 
@@ -58,55 +60,289 @@ def dot(r, x):
 
 
 @njit(cache=True)
-def impact_map(x, hs, ts, stop, compliant, pair, e, M, GR, omega):
+def impact_lcp(x, hs, ts, stop, compliant, pair, e, M, GR, omega, Pc, Lc, v_hold=0.0):
     """Newton impact of contact ``pair`` (0 horn, 1 tool, 2 rear stop, 3 front stop) on state x
-    (velocities updated in place).  Returns (impulse, v-, energy lost, drive work)."""
-    rows = np.zeros((4, NX))
+    (velocities updated in place) with the stuck contacts as *unilateral* plastic contacts.
+
+    Contacts C = {pair} + the stuck pairs (hs, ts, stop), gap rates w = G v + d (d = the drive
+    term -U w C of the horn gap).  Generalised Newton law of Pfeiffer & Glocker ("Multibody
+    Dynamics with Unilateral Contacts", Wiley 1996, ch. 7; Glocker, "Set-Valued Force Laws",
+    Springer 2001): with the Delassus matrix D = G M^-1 G^T and y = w+ + e w-,
+        y = D P + (1 + e) w-,   P >= 0,   y >= 0,   P^T y = 0          (LCP)
+    (e = e_pair for the impacting pair, e = 0 for stuck pairs whose w- = 0).  D is symmetric
+    positive definite (independent gap rows), hence a P-matrix: the LCP has exactly one
+    solution (Cottle, Pang & Stone, "The Linear Complementarity Problem", 1992, thm 3.3.7),
+    found here by enumerating the <= 2^3 active sets.  A stuck pair with P = 0, y > 0 is
+    released by the impact (a contact cannot pull).  The rigid horn (p = 0) is the infinite
+    modal mass (M^-1 = 0 on p).  Energy: Delta KE = sum_i P_i (w-_i + w+_i) / 2 - P^T d, so
+    the loss of contact i is Lc[i] = -P_i (w-_i + w+_i) / 2 >= 0 and the drive work -P^T d.
+
+    Chatter rule for stuck pairs (``v_hold`` = event.stick_velocity, 0 = the exact LCP): a stuck
+    pair the LCP would release with a separation rate w+ < v_hold is held (kept in the active
+    set, its impulse may then be slightly tensile, |P| <= m* v_hold).  Its micro-flight would end
+    in a plastic re-impact below the stick velocity anyway (e.g. 1.7e-6 m/s, 5e-14 m, 0.2 us for
+    the tool on its stop when a 4 g free mass hits a 1000 kg body) - the same regularisation as
+    the chatter rule for impacts, and it stops the otherwise endless cascade of micro releases
+    and re-impacts in a resting stack (free mass on the horn, tool on its stop).  The kernel
+    drops the hold (v_hold = 0) if a held pair would not stay pressed (contact force <= 0).
+
+    Pc[i], Lc[i] (4,) receive the impulse and loss of each pair.  Returns (P_pair, w-_pair,
+    total loss, drive work, bitmask of the stuck pairs released, bitmask of those held).
+    """
+    ids = np.zeros(3, dtype=np.int64)
     nc = 0
-    if not compliant:
-        rows[nc, IP] = 1.0
-        nc += 1
+    ids[nc] = pair
+    nc += 1
     if hs == 1 and pair != 0:
-        rows[nc, :] = GR[0]
+        ids[nc] = 0
         nc += 1
     if ts == 1 and pair != 1:
-        rows[nc, :] = GR[1]
+        ids[nc] = 1
         nc += 1
     if stop == 1 and pair != 2:
-        rows[nc, :] = GR[2]
+        ids[nc] = 2
         nc += 1
     if stop == 2 and pair != 3:
-        rows[nc, :] = GR[3]
+        ids[nc] = 3
         nc += 1
-    n = 4 + nc
-    K = np.zeros((n, n))
-    b = np.zeros(n)
+    minv = np.zeros(4)
     for i in range(4):
-        K[i, i] = M[i]
-        b[i] = GR[pair, i]
-    for j in range(nc):
+        minv[i] = 1.0 / M[i]
+    if not compliant:
+        minv[3] = 0.0
+    C = omega * x[IC]
+    wm = np.zeros(3)
+    b = np.zeros(3)
+    D = np.zeros((3, 3))
+    for a in range(nc):
+        ra = ids[a]
+        w = GR[ra, IS] * C
         for i in range(4):
-            K[4 + j, i] = rows[j, i]
-            K[i, 4 + j] = -rows[j, i]
-    y = np.linalg.solve(K, b)
-    vm = GR[pair, IS] * omega * x[IC]
-    jy = 0.0
+            w += GR[ra, i] * x[4 + i]
+        wm[a] = w
+        b[a] = (1.0 + e) * w if a == 0 else w
+        for c in range(nc):
+            s = 0.0
+            for i in range(4):
+                s += GR[ra, i] * minv[i] * GR[ids[c], i]
+            D[a, c] = s
+    # active-set enumeration: y = D P + b, P_A solves D_AA P_A = -b_A, y_A = 0, P_rest = 0
+    P = np.zeros(3)
+    best = np.zeros(3)
+    best_viol = 1e300
+    scale = 0.0
+    for a in range(nc):
+        scale = max(scale, abs(b[a]) / D[a, a])
+    for mask in range(1 << nc):
+        na = 0
+        act = np.zeros(3, dtype=np.int64)
+        for a in range(nc):
+            if (mask >> a) & 1:
+                act[na] = a
+                na += 1
+        for a in range(3):
+            P[a] = 0.0
+        if na > 0:
+            DA = np.zeros((na, na))
+            bA = np.zeros(na)
+            for i in range(na):
+                bA[i] = -b[act[i]]
+                for j in range(na):
+                    DA[i, j] = D[act[i], act[j]]
+            PA = np.linalg.solve(DA, bA)
+            for i in range(na):
+                P[act[i]] = PA[i]
+        viol = 0.0
+        for a in range(nc):
+            if (mask >> a) & 1:
+                viol = max(viol, -P[a] / max(scale, 1e-300))
+            else:
+                y = b[a]
+                for c in range(nc):
+                    y += D[a, c] * P[c]
+                viol = max(viol, -y / max(scale * D[a, a], 1e-300))
+        if viol < best_viol:
+            best_viol = viol
+            for a in range(3):
+                best[a] = max(P[a], 0.0)
+            if viol <= 1e-12:
+                break
+    # hold slow releases (chatter rule): re-solve with them as equalities
+    held = 0
+    if v_hold > 0.0:
+        nh = 0
+        for a in range(1, nc):
+            if best[a] == 0.0:
+                y = b[a]
+                for c in range(nc):
+                    y += D[a, c] * best[c]
+                if y < v_hold:
+                    held |= 1 << a
+                    nh += 1
+        if nh > 0:
+            na = 0
+            act = np.zeros(3, dtype=np.int64)
+            for a in range(nc):
+                if best[a] > 0.0 or (held >> a) & 1:
+                    act[na] = a
+                    na += 1
+            DA = np.zeros((na, na))
+            bA = np.zeros(na)
+            for i in range(na):
+                bA[i] = -b[act[i]]
+                for j in range(na):
+                    DA[i, j] = D[act[i], act[j]]
+            PA = np.linalg.solve(DA, bA)
+            for a in range(3):
+                best[a] = 0.0
+            for i in range(na):
+                best[act[i]] = PA[i]
     for i in range(4):
-        vm += GR[pair, i] * x[4 + i]
-        jy += GR[pair, i] * y[i]
-    P = -(1.0 + e) * vm / jy
-    for i in range(4):
-        x[4 + i] += P * y[i]
-    wd = -P * GR[pair, IS] * omega * x[IC]
-    for j in range(nc):
-        wd -= P * y[4 + j] * rows[j, IS] * omega * x[IC]
-    loss = 0.5 * (1.0 - e * e) * vm * vm / jy
+        Pc[i] = 0.0
+        Lc[i] = 0.0
+    wd = 0.0
+    loss = 0.0
+    rel = 0
+    for a in range(nc):
+        ra = ids[a]
+        Pc[ra] = best[a]
+        for i in range(4):
+            x[4 + i] += minv[i] * GR[ra, i] * best[a]
+    for a in range(nc):
+        ra = ids[a]
+        w = GR[ra, IS] * C
+        for i in range(4):
+            w += GR[ra, i] * x[4 + i]
+        # active contact: w+ = -e w- exactly (LCP), so the loss is P (1 - e) |w-| / 2 (0 for
+        # e = 1 without round-off); inactive ones carry no impulse
+        ea = e if a == 0 else 0.0
+        la = -0.5 * best[a] * (1.0 - ea) * wm[a]
+        Lc[ra] = la
+        loss += la
+        wd -= best[a] * GR[ra, IS] * C
+        if a > 0 and best[a] == 0.0 and w > 0.0:
+            rel |= 1 << ra
+    hp = 0
+    for a in range(1, nc):
+        if (held >> a) & 1:
+            hp |= 1 << ids[a]
+    return best[0], wm[0], loss, wd, rel, hp
+
+
+@njit(cache=True)
+def impact_map(x, hs, ts, stop, compliant, pair, e, M, GR, omega):
+    """Newton impact of contact ``pair`` on state x (velocities updated in place), the stuck
+    contacts unilateral (``impact_lcp``).  Returns (impulse, v-, energy lost, drive work)."""
+    Pc = np.zeros(4)
+    Lc = np.zeros(4)
+    P, vm, loss, wd, rel, held = impact_lcp(x, hs, ts, stop, compliant, pair, e, M, GR, omega,
+                                            Pc, Lc)
     return P, vm, loss, wd
 
 
 @njit(cache=True)
+def resolve_impact(x, xo, hs, ts, stop, rock, compliant, pair, e, stick, v_hold, M, GR, omega,
+                   R, Pc, Lc):
+    """Impact of ``pair`` on a copy xo of x (``impact_lcp`` with the hold rule), and the contact
+    flags after it (``stick``: the pair itself sticks).  A held pair must stay pressed in the
+    new mode (contact force > 0), else the impact is redone with the exact LCP (no hold).
+    Returns (P, v-, loss, drive work, released bitmask, hs, ts, stop, mode exists, mode)."""
+    for i in range(NX):
+        xo[i] = x[i]
+    P, vm, loss, wd, rel, held = impact_lcp(xo, hs, ts, stop, compliant, pair, e, M, GR, omega,
+                                            Pc, Lc, v_hold)
+    nhs, nts, nstop, ok = after_flags(hs, ts, stop, rel, pair, stick)
+    mc = mode_of(nhs, nts, nstop, rock)
+    if held != 0 and ok:
+        good = True
+        for j in range(4):
+            if (held >> j) & 1 and dot(R[mc, j], xo) <= 0.0:
+                good = False
+        if not good:
+            for i in range(NX):
+                xo[i] = x[i]
+            P, vm, loss, wd, rel, held = impact_lcp(xo, hs, ts, stop, compliant, pair, e, M, GR,
+                                                    omega, Pc, Lc, 0.0)
+            nhs, nts, nstop, ok = after_flags(hs, ts, stop, rel, pair, stick)
+            mc = mode_of(nhs, nts, nstop, rock)
+    return P, vm, loss, wd, rel, nhs, nts, nstop, ok, mc
+
+
+@njit(cache=True)
+def after_flags(hs, ts, stop, rel, pair, stick):
+    """Contact flags after an impact: the pairs in bitmask ``rel`` released, ``pair`` stuck if
+    ``stick``.  ok = False if that mode does not exist (free mass clamped, both stops)."""
+    if rel & 1:
+        hs = 0
+    if rel & 2:
+        ts = 0
+    if (rel & 4) and stop == 1:
+        stop = 0
+    if (rel & 8) and stop == 2:
+        stop = 0
+    ok = True
+    if stick:
+        if pair == 0:
+            hs = 1
+        elif pair == 1:
+            ts = 1
+        elif pair == 2:
+            ok = stop != 2
+            stop = 1
+        else:
+            ok = stop != 1
+            stop = 2
+        if hs == 1 and ts == 1:
+            ok = False
+    return hs, ts, stop, ok
+
+
+@njit(cache=True)
+def release_tol(gv, js_tol):
+    """js level of a released pair sitting at gap gv: tolerance >= 10 x its overlap, else a gap
+    resting exactly on the threshold cannot be resolved (x + v h rounds to x: crawl)."""
+    jn = 1
+    while jn < 4 and jtol(jn, js_tol) < -10.0 * gv:
+        jn += 1
+    return jn
+
+
+@njit(cache=True)
+def log_ev(nev, t, pair, kind, v, P, loss, dke, vb, ev_t, ev_pair, ev_kind, ev_v, ev_P,
+           ev_loss, ev_dke, ev_vb):
+    ev_t[nev] = t
+    ev_pair[nev] = pair
+    ev_kind[nev] = kind
+    ev_v[nev] = v
+    ev_P[nev] = P
+    ev_loss[nev] = loss
+    ev_dke[nev] = dke
+    ev_vb[nev] = vb
+    return nev + 1
+
+
+@njit(cache=True)
+def log_releases(rel, t, x, GR, omega, js, goff, armed, js_tol, nev, ev_t, ev_pair, ev_kind, ev_v, ev_P,
+                 ev_loss, ev_dke, ev_vb):
+    """Log the stuck pairs released by an impact (bitmask rel) as E_RELEASE events; their
+    slots become gaps again, watched with a tolerance fitting their overlap."""
+    for j in range(4):
+        if (rel >> j) & 1:
+            gv = dot(GR[j], x)
+            js[j] = 1
+            goff[j] = min(gv, 0.0)
+            armed[j] = 1
+            v = GR[j, IS] * omega * x[IC]
+            for i in range(4):
+                v += GR[j, i] * x[4 + i]
+            nev = log_ev(nev, t, j, E_RELEASE, v, 0.0, gv, float(js[j]), x[IVB], ev_t, ev_pair,
+                         ev_kind, ev_v, ev_P, ev_loss, ev_dke, ev_vb)
+    return nev
+
+
+@njit(cache=True)
 def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compliant,
-              v_stick, js_tol, m_b, x, fst, ist, armed, js, acc, t_out0, dt_out, nout,
+              v_stick, js_tol, m_b, x, fst, ist, armed, js, goff, acc, t_out0, dt_out, nout,
               traj, tout, ev_t, ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke, ev_vb, t_stop,
               max_events):
     """Advance the state until the last output (t_end), ``t_stop`` or a full event buffer.
@@ -121,6 +357,10 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
     cap = ev_t.shape[0]
     xb = np.zeros(NX)
     x2 = np.zeros(NX)
+    Pc = np.zeros(4)
+    Lc = np.zeros(4)
+    Pc2 = np.zeros(4)
+    Lc2 = np.zeros(4)
     status = ST_DONE
     bslot = 0
     bad = 0
@@ -156,7 +396,7 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
         if nev >= max_events:
             status = ST_MAXEV
             break
-        if nev >= cap - 2:
+        if nev >= cap - 4:
             status = ST_FULL
             break
         m = mode_of(hs, ts, stop, rock)
@@ -166,10 +406,20 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
             kd = kinds[m, k]
             if kd == K_NONE or armed[k] == 0:
                 continue
-            thr = -jtol(js[k], js_tol) if kd == K_GAP else 0.0
-            if dot(R[m, k], x) <= thr:
+            thr = goff[k] - jtol(js[k], js_tol) if kd == K_GAP else 0.0
+            fk = dot(R[m, k], x)
+            if fk <= thr:
                 ev = k
                 break
+            # round-off snap: a function approaching its threshold closer than F_SNAP is at
+            # the event (at the finest steps x + v h rounds to x: the bisection would crawl)
+            # (gaps and stuck-contact forces only: a rock function snapped early would close
+            # the Kelvin-Voigt contact at a tensile force, which reopens it at once)
+            if kd == K_GAP or kd == K_STICK:
+                snap = F_SNAP_N if kd == K_STICK else F_SNAP_M
+                if fk <= thr + snap and dot(R1[m, k], x) < 0.0:
+                    ev = k
+                    break
         if ev < 0:
             # ---- trial step
             lev = level
@@ -192,7 +442,8 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
                 kd = kinds[m, k]
                 if kd == K_NONE or armed[k] == 0:
                     continue
-                thr = -jtol(js[k], js_tol) if kd == K_GAP else 0.0
+                off = goff[k] if kd == K_GAP else 0.0
+                thr = off - jtol(js[k], js_tol) if kd == K_GAP else 0.0
                 gb = dot(R[m, k], xb)
                 if gb <= thr:
                     safe = False
@@ -201,8 +452,8 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
                         cross = k
                     continue
                 ga = dot(R[m, k], x)
-                if js[k] >= 1 and ga < 0.0:
-                    ga = 0.0
+                if js[k] >= 1 and ga < off:
+                    ga = off
                 da = dot(R1[m, k], x)
                 a2 = max(abs(dot(R2[m, k], x)), abs(dot(R2[m, k], xb)))
                 a3 = max(abs(dot(R3[m, k], x)), abs(dot(R3[m, k], xb)))
@@ -244,10 +495,13 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
                     else:
                         armed[5] = 0
                     continue
-                if armed[k] == 0 and v > 0.0:
+                off = goff[k] if kinds[m, k] == K_GAP else 0.0
+                if armed[k] == 0 and v > off:
                     armed[k] = 1
-                if js[k] >= 1 and v > 10.0 * jtol(js[k], js_tol):
+                if js[k] >= 1 and v - off > 10.0 * jtol(js[k], js_tol):
                     js[k] = 0
+                    if kinds[m, k] == K_GAP:
+                        goff[k] = 0.0
             if cross < 0 and lev >= 8 and not landing:
                 crawl += 1
             elif cross < 0:
@@ -297,49 +551,34 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
             vm = dot(R1[m, ev], x)
             if vm >= 0.0 or fz == 1:
                 if fz == 1:
-                    # stick if the pair stays pressed, else let it go untracked until the gap
-                    # opens by 1e-9 m
-                    nhs, nts, nstop = hs, ts, stop
-                    ok = True
-                    if ev == 0:
-                        ok = ts == 0
-                        nhs = 1
-                    elif ev == 1:
-                        ok = hs == 0
-                        nts = 1
-                    elif ev == 2:
-                        nstop = 1
-                    else:
-                        nstop = 2
-                    mc = mode_of(nhs, nts, nstop, rock)
-                    if ok and abs(vm) < v_stick:
-                        for i in range(NX):
-                            x2[i] = x[i]
-                        P2, vm2, loss2, wd2 = impact_map(x2, hs, ts, stop, compliant, ev, 0.0,
-                                                         M, GR, omega)
-                        if dot(R[mc, ev], x2) > 0.0:
+                    # crawl guard: stick if the pair stays pressed, else let it go untracked
+                    # until the gap opens by 1e-9 m
+                    if abs(vm) < v_stick:
+                        P2, vm2, loss2, wd2, rel2, nhs, nts, nstop, ok, mc = resolve_impact(
+                            x, x2, hs, ts, stop, rock, compliant, ev, 0.0, True, v_stick, M, GR,
+                            omega, R, Pc2, Lc2)
+                        if ok and dot(R[mc, ev], x2) > 0.0:
                             vb0 = x[IVB]
                             for i in range(NX):
                                 x[i] = x2[i]
-                            acc[3 + ev] += loss2
+                            for q in range(4):
+                                acc[3 + q] += Lc2[q]
                             acc[7] += wd2
+                            nev = log_ev(nev, t, ev, E_STICK, vm2, P2, loss2,
+                                         0.5 * m_b * (x[IVB] * x[IVB] - vb0 * vb0), x[IVB],
+                                         ev_t, ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke,
+                                         ev_vb)
+                            nev = log_releases(rel2, t, x, GR, omega, js, goff, armed, js_tol, nev, ev_t,
+                                               ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke,
+                                               ev_vb)
                             hs, ts, stop = nhs, nts, nstop
-                            ev_t[nev] = t
-                            ev_pair[nev] = ev
-                            ev_kind[nev] = E_STICK
-                            ev_v[nev] = vm2
-                            ev_P[nev] = P2
-                            ev_loss[nev] = loss2
-                            ev_dke[nev] = 0.5 * m_b * (x[IVB] * x[IVB] - vb0 * vb0)
-                            ev_vb[nev] = x[IVB]
-                            nev += 1
                             js[ev] = 1
                             continue
                     js[ev] = 4
                     continue
                 # grazing (zero-speed) touch: no impulse; widen this pair's tolerance so a
                 # contact hovering at zero force does not make the search crawl at h_L
-                gv = dot(R[m, ev], x)
+                gv = dot(R[m, ev], x) - goff[ev]
                 js[ev] = min(js[ev] + 1, 4)
                 if gv < -1e3 * js_tol:
                     armed[ev] = 0
@@ -349,52 +588,37 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
                     fst[3] = dot(R[m, ev], x)
                     fst[4] = vm
                 continue
-            for i in range(NX):
-                xb[i] = x[i]
             vb0 = x[IVB]
-            Pimp, vm, loss, wd = impact_map(xb, hs, ts, stop, compliant, ev, erest[ev], M,
-                                            GR, omega)
+            Pimp, vm, loss, wd, rel, nhs, nts, nstop, ok, mc = resolve_impact(
+                x, xb, hs, ts, stop, rock, compliant, ev, erest[ev], False, v_stick, M, GR, omega,
+                R, Pc, Lc)
             kind = E_BOUNCE
-            # chatter rule
+            # chatter rule (plastic impact, then stuck while the contact force is > 0)
             if erest[ev] * abs(vm) < v_stick:
-                nhs, nts, nstop = hs, ts, stop
-                ok = True
-                if ev == 0:
-                    ok = ts == 0
-                    nhs = 1
-                elif ev == 1:
-                    ok = hs == 0
-                    nts = 1
-                elif ev == 2:
-                    nstop = 1
-                else:
-                    nstop = 2
-                if ok:
+                P2, vm2, loss2, wd2, rel2, shs, sts, sstop, ok2, mc = resolve_impact(
+                    x, x2, hs, ts, stop, rock, compliant, ev, 0.0, True, v_stick, M, GR, omega,
+                    R, Pc2, Lc2)
+                if ok2 and dot(R[mc, ev], x2) > 0.0:
                     for i in range(NX):
-                        x2[i] = x[i]
-                    P2, vm2, loss2, wd2 = impact_map(x2, hs, ts, stop, compliant, ev, 0.0, M,
-                                                     GR, omega)
-                    mc = mode_of(nhs, nts, nstop, rock)
-                    if dot(R[mc, ev], x2) > 0.0:
-                        for i in range(NX):
-                            xb[i] = x2[i]
-                        Pimp, vm, loss, wd = P2, vm2, loss2, wd2
-                        hs, ts, stop = nhs, nts, nstop
-                        kind = E_STICK
+                        xb[i] = x2[i]
+                    for q in range(4):
+                        Lc[q] = Lc2[q]
+                    Pimp, vm, loss, wd, rel = P2, vm2, loss2, wd2, rel2
+                    nhs, nts, nstop = shs, sts, sstop
+                    kind = E_STICK
             for i in range(NX):
                 x[i] = xb[i]
-            acc[3 + ev] += loss
+            for q in range(4):
+                acc[3 + q] += Lc[q]
             acc[7] += wd
             js[ev] = 1
-            ev_t[nev] = t
-            ev_pair[nev] = ev
-            ev_kind[nev] = kind
-            ev_v[nev] = vm
-            ev_P[nev] = Pimp
-            ev_loss[nev] = loss
-            ev_dke[nev] = 0.5 * m_b * (x[IVB] * x[IVB] - vb0 * vb0)
-            ev_vb[nev] = x[IVB]
-            nev += 1
+            goff[ev] = min(dot(GR[ev], x), 0.0)
+            nev = log_ev(nev, t, ev, kind, vm, Pimp, loss,
+                         0.5 * m_b * (x[IVB] * x[IVB] - vb0 * vb0), x[IVB],
+                         ev_t, ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke, ev_vb)
+            nev = log_releases(rel, t, x, GR, omega, js, goff, armed, js_tol, nev, ev_t, ev_pair, ev_kind,
+                               ev_v, ev_P, ev_loss, ev_dke, ev_vb)
+            hs, ts, stop = nhs, nts, nstop
         elif kd == K_STICK:
             if ev == 0:
                 hs = 0
@@ -405,11 +629,8 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
             # the released pair may sit slightly inside the tolerance it was stuck with: give
             # it a tolerance >= 10 x its overlap, else a gap resting exactly on the threshold
             # cannot be resolved (x + v h rounds to x at the finest steps: crawl)
-            gv = dot(GR[ev], x)
-            jn = 1
-            while jn < 4 and jtol(jn, js_tol) < -10.0 * gv:
-                jn += 1
-            js[ev] = jn
+            js[ev] = 1
+            goff[ev] = min(dot(GR[ev], x), 0.0)
             ev_t[nev] = t
             ev_pair[nev] = ev
             ev_kind[nev] = E_RELEASE

@@ -104,6 +104,7 @@ def run_event(params: Params, mdl: Model, progress=None, initial=None) -> Raw:
     armed = np.ones(NSLOT, dtype=np.int64)
     armed[S_RECLOSE] = 0
     js = np.zeros(NSLOT, dtype=np.int64)
+    goff = np.zeros(NSLOT)
     acc = np.zeros(8)
     dt_out = params.output.interval
     nout = int(round(params.t_end / dt_out)) + 1
@@ -124,7 +125,7 @@ def run_event(params: Params, mdl: Model, progress=None, initial=None) -> Raw:
     while True:
         st = ek.run_event(T.Phi, T.W, T.R, T.R1, T.R2, T.R3, T.kinds, T.hasq, T.h, M, er, GR,
                           mdl.omega, mdl.compliant, params.event.stick_velocity, js_tol,
-                          mdl.m_b, x, fst, ist, armed, js, acc, 0.0, dt_out, nout, traj, tout,
+                          mdl.m_b, x, fst, ist, armed, js, goff, acc, 0.0, dt_out, nout, traj, tout,
                           evs[0], evs[1], evs[2], evs[3], evs[4], evs[5], evs[6], evs[7],
                           stops[si], params.event.max_events)
         if acc_settle is None and fst[0] >= params.settle:

@@ -6,7 +6,7 @@ import pytest
 
 import impact
 from impact import stage as st
-from impact._event_kernel import impact_map
+from impact._event_kernel import impact_lcp, impact_map
 from impact.model import I1, IC, IS, IV, IVB, IVF, IZB, IZF, NX, gap_rows
 from impact.params import (Body, Drive, EventOptions, FreeMass, Horn, Output, Params,
                            Restitution, Rock, Tool)
@@ -24,7 +24,8 @@ def test_impact_momentum_and_restitution(e, pair):
     rng = np.random.default_rng(3)
     GR = gap_rows(mdl)
     M = mdl.masses
-    for _ in range(20):
+    n_app = 0
+    for _ in range(40):
         x = np.zeros(NX)
         x[IV], x[IVF], x[IVB] = rng.normal(0, 1, 3)
         x[IS], x[IC], x[I1] = 0.3, math.sqrt(1 - 0.09), 1.0
@@ -39,11 +40,17 @@ def test_impact_momentum_and_restitution(e, pair):
             v_rel = lambda z: z[IVB] - z[IVF]      # noqa: E731
         assert ma * y[a] + mb * y[b] == pytest.approx(ma * x[a] + mb * x[b], rel=1e-13,
                                                       abs=1e-15)
+        if v_rel(x) >= 0.0:
+            # separating pair: a unilateral contact transmits no impulse (it cannot pull)
+            assert P == 0.0 and loss == 0.0 and np.array_equal(y, x)
+            continue
+        n_app += 1
         assert v_rel(y) == pytest.approx(-e * v_rel(x), rel=1e-12, abs=1e-14)
         mu = ma * mb / (ma + mb)
         assert loss == pytest.approx(0.5 * (1 - e * e) * mu * v_rel(x) ** 2, rel=1e-12, abs=1e-18)
         dke = 0.5 * (ma * (y[a] ** 2 - x[a] ** 2) + mb * (y[b] ** 2 - x[b] ** 2))
         assert dke == pytest.approx(-loss + wd, rel=1e-10, abs=1e-15)
+    assert n_app >= 10
 
 
 @pytest.mark.parametrize("e", [0.5, 0.8])
@@ -61,6 +68,58 @@ def test_heavy_horn_limit(e):
     impact_map(y, 0, 0, 0, False, 0, e, M, GR, mdl.omega)
     assert y[IVF] == pytest.approx(-e * x[IVF] + (1 + e) * v_tip, rel=1e-12)
     assert y[IV] == pytest.approx(x[IV], abs=1e-13)
+
+
+def _stuck_state(mdl, stop):
+    """Tool seated on a travel-limit stop (stop 1 rear, 2 front), body at rest."""
+    x = np.zeros(NX)
+    x[IZB] = mdl.r_min if stop == 1 else mdl.r_max
+    x[IZF] = 0.5 * mdl.r_min
+    x[IS], x[IC], x[I1] = 0.0, 1.0, 1.0
+    return x
+
+
+def test_horn_impact_releases_a_tool_stuck_on_the_rear_stop():
+    """Unilateral contacts (LCP): the horn impulse pushes the body away from the tool seated on
+    its rear stop; a stop cannot pull, so the stop impulse is 0, the tool keeps its velocity
+    and the free mass / body pair obeys the two-body law with M_T alone."""
+    mdl = _model()
+    GR, M, e = gap_rows(mdl), mdl.masses, mdl.e_h
+    x = _stuck_state(mdl, 1)
+    x[IVF] = -2.0                                     # free mass flies at the (still) horn
+    y = x.copy()
+    Pc, Lc = np.zeros(4), np.zeros(4)
+    P, vm, loss, wd, rel, held = impact_lcp(y, 0, 0, 1, False, 0, e, M, GR, mdl.omega, Pc, Lc)
+    ud = mdl.U * mdl.omega * x[IC]
+    v_rel = lambda z: z[IVF] - z[IV] - ud  # noqa: E731
+    assert rel == 1 << 2 and Pc[2] == 0.0            # rear stop released, no tensile impulse
+    assert y[IVB] == x[IVB]
+    assert y[IVB] - y[IV] > 0.0                       # stop gap opens
+    assert v_rel(y) == pytest.approx(-e * v_rel(x), rel=1e-12)
+    assert mdl.M_T * y[IV] + mdl.m_f * y[IVF] == pytest.approx(mdl.m_f * x[IVF], rel=1e-13)
+    mu = mdl.M_T * mdl.m_f / (mdl.M_T + mdl.m_f)
+    assert loss == pytest.approx(0.5 * (1 - e * e) * mu * v_rel(x) ** 2, rel=1e-12)
+
+
+def test_tool_hit_on_front_stop_drives_body_and_tool_together():
+    """Free mass hits the tool seated on its front stop: the stop is compressed (impulse > 0,
+    the contact stays closed), body and tool move as one mass M_T + m_b after the hit."""
+    mdl = _model()
+    GR, M, e = gap_rows(mdl), mdl.masses, mdl.e_t
+    x = _stuck_state(mdl, 2)
+    x[IZF] = x[IZB]
+    x[IVF] = 3.0
+    y = x.copy()
+    Pc, Lc = np.zeros(4), np.zeros(4)
+    P, vm, loss, wd, rel, held = impact_lcp(y, 0, 0, 2, False, 1, e, M, GR, mdl.omega, Pc, Lc)
+    m2 = mdl.M_T + mdl.m_b
+    assert rel == 0 and Pc[3] > 0.0 and Pc[1] == P > 0.0
+    assert y[IVB] == pytest.approx(y[IV], abs=1e-15)
+    assert y[IVB] - y[IVF] == pytest.approx(e * 3.0, rel=1e-12)
+    assert m2 * y[IVB] + mdl.m_f * y[IVF] == pytest.approx(mdl.m_f * 3.0, rel=1e-12)
+    mu = m2 * mdl.m_f / (m2 + mdl.m_f)
+    assert loss == pytest.approx(0.5 * (1 - e * e) * mu * 9.0, rel=1e-12)
+    assert Lc[3] == pytest.approx(0.0, abs=1e-18)     # the held stop does not dissipate
 
 
 def _bounce_params(e=0.8, v_stick=1e-3, d=10e-3, g=9.81, t_end=0.6):
@@ -145,24 +204,24 @@ def test_no_penetration_at_any_output(prescribed):
 
 
 def _stats(**kw):
-    p = Params(t_end=2.0, settle=0.2, drive=Drive(source="prescribed"), **kw)
+    # 17 um tip amplitude (the coupled drive): a sustained impact regime.  The 5 um reference
+    # drive is a start-up transient (horn impacts stop after ~0.3 s), no basis for a trend.
+    p = Params(t_end=1.0, settle=0.2, drive=Drive(source="prescribed", amplitude=17e-6), **kw)
     return impact.solve(p)
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(300)
 def test_trend_heavier_free_mass_more_energy_per_hit():
-    # KNOWN BUG: m_f = 8 g crawls near a zero-force contact after t ~ 1.4 s (crawl guard)
     light, heavy = _stats(free_mass=FreeMass(mass=0.002)), _stats(free_mass=FreeMass(mass=0.008))
     ke = lambda r: np.mean(np.abs(r.event_tool_dke_j[(r.event_pair == 1) & (r.event_kind <= 1)]))  # noqa
     assert heavy.impulse_per_hit_n_s > 1.5 * light.impulse_per_hit_n_s
     assert ke(heavy) > 1.5 * ke(light)
+    assert heavy.energy_per_hit_j > light.energy_per_hit_j
+    assert not light.warnings and not heavy.warnings
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(300)
 def test_trend_lower_restitution_fewer_impacts_less_energy():
     hi = _stats(restitution=Restitution(0.8, 0.7))
     lo = _stats(restitution=Restitution(0.4, 0.35))
     assert lo.impact_rate_hz < hi.impact_rate_hz
     assert lo.power_w < hi.power_w
+    assert not lo.warnings and not hi.warnings

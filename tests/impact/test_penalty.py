@@ -49,3 +49,21 @@ def test_dt_at_limit_runs_without_energy_gain():
     r = impact.solve(_params(0.99 * lim))
     assert not [w for w in r.warnings if "ledger" in w], r.warnings
     assert abs(r.ledger_residual_j) < 1e-2 * max(abs(r.energy_drive_j), abs(r.work_preload_j))
+
+
+def test_stiff_penalty_never_gains_energy():
+    """Sustained percussion (17 um drive), stiff contacts, dt = t_c / n for n = 20 and 4: the
+    ledger residual dE - (inputs - outputs) is the integrator's energy error; it must not be
+    positive (no numerical energy gain), and it must shrink with dt (consistency)."""
+    base = Params(t_end=0.2, settle=0.05, drive=Drive(source="prescribed", amplitude=17e-6),
+                  method="penalty")
+    rel = {}
+    for n in (20, 4):
+        pen = dc.replace(base, penalty=dc.replace(base.penalty, stiffness=1e13,
+                                                  max_impact_speed=10.0, steps_per_contact=n))
+        lim, _ = dt_limit(pen, impact.build_model(pen))
+        r = impact.solve(dc.replace(pen, penalty=dc.replace(pen.penalty, dt=lim)))
+        assert r.impact_rate_hz > 300.0
+        assert r.ledger_residual_j < 0.0
+        rel[n] = abs(r.ledger_residual_j) / r.energy_drive_j
+    assert rel[20] < 0.5 * rel[4]
