@@ -203,6 +203,8 @@ class Result:
         e = self.interval_hist_edges_s
         if e.size > 1:
             ax.bar(e[:-1] * 1e3, self.interval_hist_counts, width=np.diff(e) * 1e3, align="edge")
+            if e[0] > 0 and e[-1] > 10 * e[0]:       # log-spaced bins (impact.stage.finish)
+                ax.set_xscale("log")
         ax.set_xlabel("interval between tool hits (ms)")
         ax.set_ylabel("count")
         ax.set_title(f"mean rate {self.impact_rate_hz:.0f} Hz, CV {self.interval_cv:.2f}")

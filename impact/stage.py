@@ -219,7 +219,13 @@ def finish(params: Params, mdl: Model, raw: Raw, method: str) -> Result:
     rate = n_tool / span
     iv = np.diff(raw.ev_t[tool])
     if iv.size:
-        counts, edges = np.histogram(iv, bins=params.output.histogram_bins)
+        # intervals span decades (chatter at microseconds, flights at milliseconds): log bins
+        pos = iv[iv > 0]
+        if pos.size and pos.max() > 10 * pos.min():
+            edges = np.geomspace(pos.min(), pos.max(), params.output.histogram_bins + 1)
+            counts, edges = np.histogram(pos, bins=edges)
+        else:
+            counts, edges = np.histogram(iv, bins=params.output.histogram_bins)
         iv_mean = float(iv.mean())
         cv = float(iv.std() / iv.mean()) if iv.mean() > 0 else math.nan
     else:
