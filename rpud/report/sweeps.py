@@ -39,3 +39,4 @@ def transducer_stability(quick: bool = False) -> list[dict]:
 register("transducer", __name__, "transducer_sweep", "transducer_stability")
 
 register("chips", "chips.tradeoff", "sweep", "stability")
+register("impact", "impact.tradeoff", "sweep", "stability")
