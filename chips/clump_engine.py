@@ -23,7 +23,9 @@ volume fraction of the spheres). The body mass itself was tried first (as LIGGGH
 for M over-damps past the explicit stability limit.
 
 Bodies can be frozen (`frozen[b] = True`): not integrated (the transport scene parks chips that
-left the domain this way). Checkpoint/resume is not supported for clumps.
+left the domain this way). Checkpoint/resume of clump runs: the transport scene's
+`ClumpRun` (chips/scenes/transport_clumps.py) and the repose pour save the rigid-body arrays
+beside the engine state (docs/chips_checkpoint.md).
 """
 from __future__ import annotations
 
@@ -196,3 +198,34 @@ class ClumpSimulation(Simulation):
 
     def body_positions_of_spheres(self) -> np.ndarray:
         return self.com[self.owner_id]
+
+
+def scaled_bodies(template, d_eq):
+    """Bodies of chips that are `template` (a `chips.clumps.ClumpProperties`) scaled to the
+    volume-equivalent diameters d_eq (N,): mass ~ k^3, principal inertia ~ k^5, offsets and
+    radii ~ k with k = d_eq / template.d_eq (geometric similarity of the rigid body).
+    Returns (mass (N,), inertia (N, 3), owner (3N,), offsets (3N, 3), radius (3N,))."""
+    d = np.asarray(d_eq, dtype=np.float64).reshape(-1)
+    k = d / template.d_eq
+    ns = template.radii.size
+    mass = template.mass * k ** 3
+    inertia = template.principal_moments[None, :] * (k ** 5)[:, None]
+    owner = np.repeat(np.arange(d.size), ns)
+    offsets = (template.offsets[None, :, :] * k[:, None, None]).reshape(-1, 3)
+    radius = (template.radii[None, :] * k[:, None]).reshape(-1)
+    return mass, inertia, owner, offsets, radius
+
+
+def sphere_share_mass(body_mass, owner, radius):
+    """Each sphere's share of its body's mass by sphere volume: the contact mass the engine
+    uses for clumps (ClumpSimulation) and hence the mass of the Hertz time-step limit."""
+    r3 = np.asarray(radius, dtype=np.float64) ** 3
+    tot = np.zeros(np.asarray(body_mass).size)
+    np.add.at(tot, owner, r3)
+    return np.asarray(body_mass)[owner] * r3 / tot[owner]
+
+
+def random_quaternions(n, rng):
+    """n uniformly random orientations (normalised 4-D Gaussian, Shoemake 1992)."""
+    q = rng.normal(size=(int(n), 4))
+    return q / np.linalg.norm(q, axis=1)[:, None]

@@ -165,5 +165,7 @@ PRESETS = {
     # (docs/chips_transport.md, Performance: wall time on one core)
     "paper": {"transport.fidelity": "clumps", "transport.d_min": 0.25e-3,
               "transport.d_max": 1.0e-3, "transport.t_end": 3.0, "transport.sample_dt": 2e-3,
-              "checkpoint_interval": 20000},
+              "checkpoint_interval": 20000,
+              # repose / calibration with the paper run's chips (docs/chips_transport.md s5.2)
+              "repose.shape": "clumps"},
 }

@@ -2,14 +2,19 @@
 
     rpud calibrate repose [CONFIG.toml] [--preset fast|paper] [--set KEY=VALUE ...]
                           [--target 41.5] [--method rolling|static|nelder-mead]
-                          [--max-iter 8] [--tol 0.5] [--out FILE.toml] [--quiet]
+                          [--max-iter 8] [--tol 0.5] [--out FILE.toml] [--resume]
+                          [--checkpoint-steps 20000] [--quiet]
 
 Each evaluation pours a heap (`chips.scenes.repose`, the `chips.repose` section of the config,
 the same packing seed every time) with trial chip-chip frictions and fits its angle
 (`chips.repose.repose_angle`); the search is `chips.repose.calibrate` (bracketing Illinois
 regula falsi on the rolling friction by default, bounded iterations). The result is written as
 a TOML fragment with the calibrated `chips.chip_chip.friction` / `.rolling_friction` and the
-search log as comments; merge it into a config file to use it.
+search log as comments; merge it into a config file to use it. Every finished pour is also
+appended to FILE.toml's evaluation log (FILE.log.jsonl), and the running pour checkpoints
+itself into FILE.pour.npz; `--resume` continues an interrupted calibration from both (finished
+pours are not repeated, the interrupted pour continues from its checkpoint; without --resume
+both start afresh).
 """
 from __future__ import annotations
 
@@ -36,6 +41,12 @@ def add_parsers(subparsers) -> None:
                     help="upper bound of the rolling friction search (default 1.0)")
     sp.add_argument("--out", type=Path, default=Path("calibrate_repose.toml"),
                     help="TOML fragment to write (default ./calibrate_repose.toml)")
+    sp.add_argument("--resume", action="store_true",
+                    help="reuse the finished pours of an interrupted calibration (its "
+                    "evaluation log next to --out, same settings)")
+    sp.add_argument("--checkpoint-steps", type=int, default=20000,
+                    help="a running pour checkpoints itself every this many steps into "
+                    "FILE.pour.npz (default 20000; 0 = never)")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -58,6 +69,8 @@ def dispatch(args) -> int | None:
         return 2
     from .config import ConfigError
     try:
+        if args.checkpoint_steps < 0:
+            raise ValueError(f"--checkpoint-steps = {args.checkpoint_steps}: allowed: >= 0")
         params = _chips_params(args)
         from chips import repose as RP
         from chips.scenes import repose as scene
@@ -67,16 +80,29 @@ def dispatch(args) -> int | None:
             if not args.quiet:
                 print(f"  [{frac * 100:5.1f} %] {msg}", file=sys.stderr, flush=True)
 
+        log_path = args.out.with_suffix(".log.jsonl")
+        ck_path = args.out.with_suffix(".pour.npz")
+        for f in (log_path, ck_path):
+            if not args.resume and f.exists():
+                f.unlink()
+        args.out.parent.mkdir(parents=True, exist_ok=True)
         res = scene.calibrate(params, sec, args.target, method=args.method,
                               max_iter=args.max_iter, tol_deg=args.tol,
-                              bounds={"rolling": (0.0, args.rolling_max)}, progress=progress)
+                              bounds={"rolling": (0.0, args.rolling_max)}, progress=progress,
+                              log_path=log_path, checkpoint=ck_path,
+                              checkpoint_interval=args.checkpoint_steps)
     except (ValueError, ConfigError) as exc:
         print(f"rpud calibrate repose: {exc}", file=sys.stderr)
         return 2
     frag = RP.config_fragment(res, static_key="chips.chip_chip.friction",
                               rolling_key="chips.chip_chip.rolling_friction")
     log = "\n".join("# " + line for line in res.log_table().splitlines())
-    text = frag + "\n# search log\n" + log + "\n"
+    shape = sec.shape if sec.shape == "spheres" else \
+        f"{sec.shape} ({sec.clump_shape}, spacing {sec.clump_spacing:g})"
+    text = (f"# chip shape of the pours: {shape}; {sec.n_chips} chips drawn, "
+            f"d {sec.d_min:g}-{sec.d_max:g} m, tube {sec.tube_radius:g} m, lift "
+            f"{sec.lift_speed:g} m/s, seed {params.seed}\n" + frag + "\n# search log\n" + log
+            + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
     print(res.log_table())

@@ -15,18 +15,32 @@ A free fall from a tall column onto the plate was tried first and rejected: the 
 0.5-0.6 m/s and spread as a single layer over tens of millimetres (angle < 2 deg) - the test must
 build the heap slowly, as a real funnel pour does.
 
+(The tube is lifted at `lift_speed` between the two phases unless lift_speed = 0.)
+
+Chips (`shape`): spheres with rolling friction, or rigid three-sphere clumps as in the
+transport scene (`chips.clumps.three_sphere_clump`: union-volume mass and inertia, d_eq from
+the PSD; `chips.clump_engine.ClumpSimulation`); a clump's bounding sphere is inserted, with a
+uniformly random orientation. The settling test uses the chips' centre speeds (a clump's spin
+about its contact normal is undamped: the contact law has no twisting resistance).
+Rough base (`base_cover` > 0): one layer of glued chips (PSD spheres, fixed) on the plate.
+
 Angle: `chips.repose.repose_angle` in radial mode about the plate centre (x = y = 0): the
 profile of the highest tops per bin of signed radius, a robust line on each flank in the 15-85 %
-height band, the mean of both sides with its uncertainty (docs/chips_particles.md s6).
+height band, the mean of both sides with its uncertainty (docs/chips_particles.md s6); heights
+from the plate, or from the mean top of the glued layer. Measured angles and why they stay
+below 41.5 deg: docs/chips_transport.md s5.
 """
 from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
+from .. import clump_engine as CE
+from .. import clumps as C
 from .. import packing as PK
 from .. import psd as P
 from .. import repose as RP
@@ -34,13 +48,25 @@ from ..engine import Simulation, Watchdog
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import Interaction, pair_table
 from ..timestep import check_dt, rayleigh_time, time_step_limits
-from .transport import PSD_KINDS, _check, _f
+from .transport import PSD_KINDS, Sink, _check, _f
+
+SHAPES = ("spheres", "clumps")
+CLUMP_SHAPES = ("triangle", "line")
 
 
 @dataclass(frozen=True)
 class Repose:
     """Config section `chips.repose` (scene `repose`)."""
 
+    shape: str = field(default="spheres", metadata={
+        "choices": list(SHAPES), "doc": "chip particles: spheres with rolling friction, or "
+        "rigid three-sphere clumps (as chips.transport.fidelity = \"clumps\"; "
+        "chips.clumps, chips.clump_engine)"})
+    clump_shape: str = field(default="triangle", metadata={
+        "choices": list(CLUMP_SHAPES), "doc": "clumps: three spheres on an equilateral "
+        "triangle or a line (as chips.transport.clump_shape)"})
+    clump_spacing: float = _f(1.0, "1", "clumps: centre distance / sphere radius (2 = "
+                              "touching; as chips.transport.clump_spacing)", gt=0.0, le=2.0)
     n_chips: int = _f(800, "1", "chips drawn for the pour (those that fit in the column)",
                       ge=10, le=10 ** 7)
     psd: str = field(default="loguniform_mass", metadata={
@@ -62,6 +88,12 @@ class Repose:
                                        "plate that stops the base chips (with chip_rock's 0.1 "
                                        "the base chips roll away on the plate and the heap "
                                        "spreads flat: measured < 2 deg)", ge=0.0, le=10.0)
+    base_cover: float = _f(0.0, "1", "rough base: fraction of the plate area (disk of "
+                           "base_radius) covered by one layer of glued chips (fixed spheres of "
+                           "the PSD, random non-overlapping, resting on the plate; 0 = the "
+                           "smooth plate)", ge=0.0, le=0.5)
+    base_radius: float = _f(0.0, "m", "radius of the glued layer (0 = 3 tube radii)", ge=0.0,
+                            le=1.0)
     dt_fraction: float = _f(0.1, "1", "time step of the pour as a fraction of the Rayleigh "
                             "time (at the stage's 0.2 a collapsing column spreads about twice "
                             "as far: docs/chips_transport.md)", gt=0.0, le=1.0)
@@ -91,28 +123,180 @@ def _diameters(sec, n, rng):
     return P.sample_diameters(psd, n, rng)
 
 
-def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=None) -> dict:
+class _Chips:
+    """The poured chips: spheres (body = sphere) or rigid clumps (bodies and their spheres)."""
+
+    def __init__(self, shape, x, r, mass, quat=None, inertia=None, owner=None, offsets=None,
+                 radius=None, template=None):
+        self.shape, self.x, self.r, self.mass = shape, x, r, mass
+        self.quat, self.inertia, self.owner, self.offsets = quat, inertia, owner, offsets
+        self.radius, self.template = radius, template
+        self.xb, self.rb = np.zeros((0, 3)), np.zeros(0)   # glued base spheres (fixed)
+        self.density = float(mass[0] / (np.pi / 6 * (2 * r[0]) ** 3)) if len(r) else 0.0
+
+    @property
+    def nb_base(self):
+        return self.rb.size
+
+    @property
+    def sphere_radius(self):
+        return self.r if self.shape == "spheres" else self.radius
+
+    @property
+    def sphere_mass(self):
+        """Contact mass of each sphere (clumps: the share of the body, as the engine uses)."""
+        if self.shape == "spheres":
+            return self.mass
+        return CE.sphere_share_mass(self.mass, self.owner, self.radius)
+
+
+def _charge(params, sec, rng) -> tuple[_Chips, float]:
+    """Chips drawn from the PSD and inserted without overlap into the tube (module docstring).
+    Clumps: each chip's bounding sphere is inserted, with a random orientation; the column
+    height is set by the bounding-sphere volume. Returns the chips and the column height."""
+    d = np.sort(_diameters(sec, sec.n_chips, rng))[::-1]
+    rho = params.chip.density
+    if sec.shape == "spheres":
+        scale, tpl = 1.0, None
+    else:
+        tpl = C.three_sphere_clump(1.0e-3, sec.clump_shape, sec.clump_spacing, rho)
+        scale = 2.0 * float(np.max(np.linalg.norm(tpl.offsets, axis=1) + tpl.radii)) / tpl.d_eq
+    db = scale * d
+    if not db.max() < 2.0 * sec.tube_radius:
+        raise ValueError(f"tube_radius = {sec.tube_radius} m: allowed: > the largest chip's "
+                         f"bounding radius {0.5 * db.max():.4g} m")
+    vol = P.sphere_volume(db).sum()
+    h_col = vol / (sec.column_solid_fraction * math.pi * sec.tube_radius ** 2) + db.max()
+    placed, x = PK.insert_spheres(db, None, sec.tube_radius, h_col, rng, max_tries=200)
+    x, d = x[placed], d[placed]
+    x[:, 2] += sec.pour_height
+    if sec.shape == "spheres":
+        r = 0.5 * d
+        return _Chips("spheres", x, r, rho * 4.0 / 3.0 * np.pi * r ** 3), h_col
+    quat = CE.random_quaternions(d.size, rng)
+    mass, inertia, owner, offsets, radius = CE.scaled_bodies(tpl, d)
+    return _Chips("clumps", x, 0.5 * d, mass, quat, inertia, owner, offsets, radius,
+                  tpl), h_col
+
+
+def _base(sec, rng, max_tries: int = 60):
+    """The glued layer of a rough base: sphere diameters from the PSD, placed by random
+    sequential insertion (2-D) on the plate (centres at z = r) inside the disk of base_radius
+    until base_cover of its area is covered (or the insertion jams, ~0.547 for equal disks);
+    none within its radius of the tube wall, so the tube never touches them."""
+    if sec.base_cover <= 0.0:
+        return np.zeros((0, 3)), np.zeros(0)
+    rb_disk = sec.base_radius if sec.base_radius > 0 else 3.0 * sec.tube_radius
+    d_mean2 = float(np.mean(_diameters(sec, 256, rng) ** 2))
+    n_goal = int(math.ceil(sec.base_cover * rb_disk ** 2 / (0.25 * d_mean2)))
+    d = np.sort(_diameters(sec, n_goal, rng))[::-1]
+    pos = np.empty((n_goal, 2))
+    rad = np.empty(n_goal)
+    m = 0
+    area = 0.0
+    for di in d:
+        ri = 0.5 * di
+        u = rng.random((max_tries, 2))
+        rho = (rb_disk - ri) * np.sqrt(u[:, 0])
+        ph = 2.0 * math.pi * u[:, 1]
+        cand = np.c_[rho * np.cos(ph), rho * np.sin(ph)]
+        ok = np.abs(rho - sec.tube_radius) > 1.01 * ri
+        if m:
+            dd = np.linalg.norm(cand[:, None, :] - pos[None, :m, :], axis=2)
+            ok &= np.all(dd > 1.001 * (ri + rad[None, :m]), axis=1)
+        k = np.flatnonzero(ok)
+        if k.size:
+            pos[m], rad[m] = cand[k[0]], ri
+            m += 1
+            area += math.pi * ri * ri
+            if area >= sec.base_cover * math.pi * rb_disk ** 2:
+                break
+    xb = np.c_[pos[:m], rad[:m]]
+    return xb, rad[:m].copy()
+
+
+def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolerance=None):
+    """An engine for the chips (and the glued base: fixed spheres after the chips in the input
+    order; spheres: held by a `transport.Sink` hook, clumps: frozen one-sphere bodies);
+    `state` = None (the inserted chips) or the positions (spheres: x; clumps: (com, quat)) the
+    new engine starts from, at rest."""
+    kw = dict(kw)
+    if overlap_tolerance is not None:
+        kw["overlap_tolerance"] = overlap_tolerance
+    nbb = ch.nb_base
+    mb = 4.0 / 3.0 * np.pi * ch.rb ** 3 * ch.density
+    if ch.shape == "spheres":
+        x = ch.x if state is None else state[:ch.r.size]
+        n = ch.r.size
+        hooks = []
+        if nbb:
+            sink = Sink(n + nbb)
+            sink.parked[n:] = True
+            hooks = [sink]
+        return Simulation(np.vstack([x, ch.xb]), np.concatenate([ch.r, ch.rb]),
+                          np.zeros(n + nbb, int), mats, tab, cylinders=cylinders,
+                          augers=hooks, **kw)
+    com, quat = (ch.x, ch.quat) if state is None else (state[0][:ch.mass.size],
+                                                       state[1][:ch.mass.size])
+    nb = ch.mass.size
+    q1 = np.zeros((nbb, 4))
+    q1[:, 0] = 1.0
+    sim = CE.ClumpSimulation(
+        np.vstack([com, ch.xb]), np.vstack([quat, q1]), np.concatenate([ch.mass, mb]),
+        np.vstack([ch.inertia, np.repeat((0.4 * mb * ch.rb ** 2)[:, None], 3, axis=1)]),
+        np.concatenate([ch.owner, nb + np.arange(nbb)]),
+        np.vstack([ch.offsets, np.zeros((nbb, 3))]), np.concatenate([ch.radius, ch.rb]),
+        np.zeros(ch.radius.size + nbb, np.int32), mats, tab, cylinders=cylinders, **kw)
+    sim.frozen[nb:] = True
+    return sim
+
+
+def _vmax(ch, sim) -> float:
+    """Fastest chip centre (clumps: centre of mass; their spin is not counted, as a sphere's
+    is not: a clump can spin about the vertical on its contact point for ever - the contact
+    law has no twisting resistance - and its sphere velocities would never fall below
+    v_stop)."""
+    v = sim.v if ch.shape == "spheres" else sim.vel
+    return float(np.sqrt((v ** 2).sum(axis=1).max()))   # the fixed base is at rest
+
+
+def _state(ch, sim):
+    return sim.by_id("x") if ch.shape == "spheres" else (sim.com.copy(), sim.quat.copy())
+
+
+def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=None, *,
+         checkpoint=None, checkpoint_interval: int = 0) -> dict:
     """Pour the heap and fit its angle. `chip_chip` overrides params.chip_chip (calibration).
-    Returns {"fit": ReposeFit, "x", "r", "summary"}."""
+
+    Checkpoint/resume: with `checkpoint` (a .npz path) and `checkpoint_interval` > 0 the pour
+    writes its whole state there (`chips.checkpoint.save`, atomic) every that many steps, at
+    the end of an engine run; a pour started with an existing checkpoint of the same pour
+    (`_pour_key`: every setting and both frictions) continues from it and ends bit for bit
+    where the uninterrupted pour ends. A checkpoint of another pour is ignored (and
+    overwritten); the checkpoint is removed when the pour is done.
+    Returns {"fit": ReposeFit, "x", "r", "v" (of the chips' spheres), "com" (of the chips),
+    "x_base", "r_base" (the glued layer), "summary", "warnings", "sim" (the final engine)}."""
     wall0 = time.perf_counter()
+    if not (isinstance(checkpoint_interval, (int, np.integer)) and checkpoint_interval >= 0):
+        raise ValueError(f"checkpoint_interval = {checkpoint_interval!r}: allowed: integer "
+                         ">= 0 (steps; 0 = no checkpoints)")
     cc = chip_chip or params.chip_chip
     rng = PK.rng_for(params.seed)
-    d = np.sort(_diameters(sec, sec.n_chips, rng))[::-1]
-    vol = P.sphere_volume(d).sum()
-    h_col = vol / (sec.column_solid_fraction * math.pi * sec.tube_radius ** 2) + sec.d_max
-    placed, x = PK.insert_spheres(d, None, sec.tube_radius, h_col, rng, max_tries=200)
-    x, r = x[placed], 0.5 * d[placed]
-    x[:, 2] += sec.pour_height
-    n = r.size
+    ch, _ = _charge(params, sec, rng)
+    ch.xb, ch.rb = _base(sec, rng)
+    base_top = float(np.mean(2.0 * ch.rb)) if ch.nb_base else 0.0
+    if ch.nb_base:
+        ch.x[:, 2] += float(2.0 * ch.rb.max())   # the column stands on the glued layer
+    rs0, ms0 = ch.sphere_radius, ch.sphere_mass
+    n, ns = ch.mass.size, rs0.size
     mats = [params.chip, params.chip, params.steel]
     plate = Interaction(params.chip_rock.restitution, sec.plate_friction,
                         sec.plate_rolling_friction)
     tab = pair_table(mats, {(0, 0): cc, (0, 1): plate, (0, 2): params.chip_steel})
-    mass = params.chip.density * 4.0 / 3.0 * np.pi * r ** 3
-    lim = time_step_limits(r, mass, np.zeros(n, int), mats, tab, [1, 2],
+    lim = time_step_limits(rs0, ms0, np.zeros(ns, int), mats, tab, [1, 2],
                            params.impact_velocity, params.hertz_steps_per_contact)
     c = params.chip
-    dt = sec.dt_fraction * rayleigh_time(float(r.min()), c.density, c.shear_modulus,
+    dt = sec.dt_fraction * rayleigh_time(float(rs0.min()), c.density, c.shear_modulus,
                                          c.poisson_ratio)
     warnings = check_dt(dt, lim, params.unsafe_dt)
     plane = np.zeros((1, PL_COLS))
@@ -120,76 +304,255 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
     plane[0, 9] = 1
     tube = np.zeros((1, CY_COLS))
     tube[0] = [0.0, 0.0, sec.tube_radius, 1.0, -sec.d_max, 10.0, 0.0, 2]
-    top = float(x[:, 2].max())
+    top = float(ch.x[:, 2].max())
     wd = Watchdog(params.watchdog_interval, params.watchdog_factor,
-                  energy_scale=float(mass.sum() * sec.gravity * top))
+                  energy_scale=float(ch.mass.sum() * sec.gravity * top))
     kw = dict(planes=plane, gravity=(0.0, 0.0, -sec.gravity), dt=dt, skin=params.skin,
               rolling=params.contact.rolling, threads=params.threads,
               overlap_tolerance=params.overlap_tolerance, watchdog=wd)
-    sim = Simulation(x, r, np.zeros(n, int), mats, tab, cylinders=tube, **kw)
+    sim = _simulation(ch, None, mats, tab, kw, cylinders=tube)
     t_fall = math.sqrt(2 * top / sec.gravity)
     chunk = max(1, int(round(5e-3 / dt)))
     n_max = int(math.ceil(sec.t_max / dt))
-    steps = 0
-    settled = []
-    for phase in ("fill", "collapse"):
-        k_phase = 0
-        while k_phase < n_max:
-            k = min(chunk, n_max - k_phase)
-            sim.run(k)
-            k_phase += k
-            vmax = float(np.sqrt((sim.v ** 2).sum(axis=1).max()))
-            if progress is not None:
-                progress(min(1.0, (0.5 if phase == "collapse" else 0.0)
-                             + 0.5 * k_phase / n_max),
-                         f"repose {phase}: t = {sim.time:.3g} s, v_max = {vmax:.3g} m/s")
-            if k_phase * dt > (1.5 * t_fall if phase == "fill" else 0.02) and \
-                    vmax < sec.v_stop:
-                break
-        steps += k_phase
-        settled.append(k_phase < n_max)
-        if phase == "fill":
-            xs, rs = sim.by_id("x"), sim.by_id("r")
-            if sec.lift_speed > 0:
-                # lift the tube: its lower edge rises at lift_speed (no drag on the chips:
-                # the wall has no axial surface velocity) until it clears the column
-                h_top = float((xs[:, 2] + rs).max())
-                n_lift = int(math.ceil(h_top / sec.lift_speed / dt))
-                sub = max(1, int(round(1e-3 / dt)))
-                done = 0
-                while done < n_lift:
-                    k = min(sub, n_lift - done)
-                    done += k
-                    sim.cylinders[0, 4] = -sec.d_max + sec.lift_speed * done * dt
-                    sim.run(k)
-                steps += n_lift
-                xs, rs = sim.by_id("x"), sim.by_id("r")
-            # the tube is gone: the same chips, at rest, without the tube wall
-            sim = Simulation(xs, rs, np.zeros(n, int), mats, tab, overlap_tolerance=0.5,
-                             **{k2: v2 for k2, v2 in kw.items() if k2 != "overlap_tolerance"})
-    xf, rf = sim.by_id("x"), sim.by_id("r")
-    fit = RP.repose_angle(xf[:, 0], xf[:, 1], xf[:, 2], rf, mode="radial", centre=(0.0, 0.0))
-    summary = {"scene": "repose", "angle_deg": fit.angle_deg, "sigma_deg": fit.sigma_deg,
-               "left_deg": fit.left_deg, "right_deg": fit.right_deg,
-               "heap_height_m": fit.height_m, "n_chips": int(n), "dt_s": dt,
-               "simulated_time_s": sim.time, "steps": steps,
-               "static_friction": cc.friction, "rolling_friction": cc.rolling_friction,
-               "settled": bool(all(settled)), "wall_s": time.perf_counter() - wall0}
-    return {"fit": fit, "x": xf, "r": rf, "summary": summary, "warnings": warnings}
+    sub = max(1, int(round(1e-3 / dt)))
+    # the pour as a state machine (phases fill -> lift -> collapse -> done), so that a
+    # checkpoint taken between two engine runs can continue it
+    st = {"phase": "fill", "k": 0, "done": 0, "n_lift": 0, "steps": 0, "settled": [],
+          "t_sim": 0.0}
+    ck_key = _pour_key(params, sec, cc)
+    ck = None if checkpoint is None else Path(checkpoint)
+    resumed = False
+    if ck is not None and ck.exists():
+        got = _restore(ck, ck_key, ch, mats, kw)
+        if got is not None:
+            sim, st = got
+            resumed = True
+    since = 0
+
+    def remove_tube(sim):
+        # the tube is gone: the same chips, at rest, without the tube wall
+        st["t_sim"] += sim.time
+        st.update(phase="collapse", k=0)
+        return _simulation(ch, _state(ch, sim), mats, tab, kw, overlap_tolerance=0.5)
+
+    while st["phase"] != "done":
+        ph = st["phase"]
+        ran = 0
+        if ph in ("fill", "collapse"):
+            over = False
+            if st["k"] < n_max:
+                ran = min(chunk, n_max - st["k"])
+                sim.run(ran)
+                st["k"] += ran
+                vmax = _vmax(ch, sim)
+                if progress is not None:
+                    progress(min(1.0, (0.5 if ph == "collapse" else 0.0)
+                                 + 0.5 * st["k"] / n_max),
+                             f"repose {ph}: t = {st['t_sim'] + sim.time:.3g} s, "
+                             f"v_max = {vmax:.3g} m/s")
+                over = st["k"] * dt > (1.5 * t_fall if ph == "fill" else 0.02) and \
+                    vmax < sec.v_stop
+            if st["k"] >= n_max or over:
+                st["steps"] += st["k"]
+                st["settled"].append(st["k"] < n_max)
+                if ph == "collapse":
+                    st["phase"] = "done"
+                elif sec.lift_speed > 0:
+                    # lift the tube: its lower edge rises at lift_speed (no drag on the
+                    # chips: the wall has no axial surface velocity) until it clears the
+                    # column
+                    xs, rr = sim.by_id("x"), sim.by_id("r")
+                    h_top = float((xs[:, 2] + rr).max())
+                    st.update(phase="lift", done=0,
+                              n_lift=int(math.ceil(h_top / sec.lift_speed / dt)))
+                else:
+                    sim = remove_tube(sim)
+        else:  # lift
+            if st["done"] < st["n_lift"]:
+                ran = min(sub, st["n_lift"] - st["done"])
+                st["done"] += ran
+                sim.cylinders[0, 4] = -sec.d_max + sec.lift_speed * st["done"] * dt
+                sim.run(ran)
+            if st["done"] >= st["n_lift"]:
+                st["steps"] += st["n_lift"]
+                sim = remove_tube(sim)
+        since += ran
+        if ck is not None and checkpoint_interval > 0 and since >= checkpoint_interval and \
+                st["phase"] != "done":
+            _save(ck, ck_key, ch, sim, st)
+            since = 0
+    steps, settled, t_sim = st["steps"], st["settled"], st["t_sim"]
+    if ck is not None and ck.exists():
+        ck.unlink()
+    t_sim += sim.time
+    xf, rf = sim.by_id("x")[:ns], sim.by_id("r")[:ns]
+    com = xf if ch.shape == "spheres" else sim.com[:n].copy()
+    try:
+        fit = RP.repose_angle(xf[:, 0], xf[:, 1], xf[:, 2], rf, mode="radial",
+                              centre=(0.0, 0.0), z_plate=base_top)
+    except ValueError as exc:
+        raise ValueError(f"repose: the heap of n_chips = {n} chips cannot be fitted ({exc}); "
+                         "allowed: a heap with >= 4 profile points on each flank - more "
+                         "chips (chips.repose.n_chips) or a narrower tube") from exc
+    summary = {"scene": "repose", "shape": sec.shape, "angle_deg": fit.angle_deg,
+               "sigma_deg": fit.sigma_deg, "left_deg": fit.left_deg,
+               "right_deg": fit.right_deg, "heap_height_m": fit.height_m,
+               "n_chips": int(n), "n_spheres": int(ns), "n_drawn": int(sec.n_chips),
+               "n_base": int(ch.nb_base), "base_top_m": base_top,
+               "chip_mass_kg": float(ch.mass.sum()), "dt_s": float(dt),
+               "limit_dt_s": float(lim["limit_dt_s"]), "simulated_time_s": float(t_sim),
+               "steps": int(steps), "static_friction": cc.friction,
+               "rolling_friction": cc.rolling_friction, "settled": bool(all(settled)),
+               "resumed": bool(resumed),
+               "particle_steps_per_s": float(ns * steps / max(time.perf_counter() - wall0,
+                                                              1e-9)),
+               "wall_s": time.perf_counter() - wall0}
+    if ch.shape == "clumps":
+        summary.update(clump_shape=sec.clump_shape, clump_spacing=sec.clump_spacing)
+    return {"fit": fit, "x": xf, "r": rf, "v": sim.by_id("v")[:ns], "com": com,
+            "x_base": ch.xb, "r_base": ch.rb,
+            "summary": summary, "warnings": warnings, "sim": sim}
+
+
+# --- checkpoint / resume of a pour ----------------------------------------------------------
+
+#: the rigid-body arrays of a ClumpSimulation beyond the engine's own state
+_CLUMP_STATE = ("com", "quat", "bmass", "binv", "binertia", "vel", "lw", "frozen", "owner_id",
+                "offsets_id", "omega", "bforce", "btorque", "_own", "_off")
+
+
+class _ResumedClumps(CE.ClumpSimulation):
+    """A ClumpSimulation from a checkpoint: the engine's list check expects the pairs inside a
+    clump, which a clump list leaves out; the list restored is the one saved."""
+
+    def _verify_list(self):
+        pass
+
+
+def _pour_key(params, sec, cc) -> str:
+    return run_key(params, sec) + f":{float(cc.friction)!r}:{float(cc.rolling_friction)!r}:" \
+        f"{float(cc.restitution)!r}"
+
+
+def _save(path, key, ch, sim, st):
+    from .. import checkpoint as CK
+    arrays = {}
+    if ch.shape == "clumps":
+        arrays = {"clump" + k: getattr(sim, k) for k in _CLUMP_STATE}
+    CK.save(path, sim.state(), {"scene": "repose", "pour_key": key, "pour": st,
+                                "arrays": arrays})
+
+
+def _restore(path, key, ch, mats, kw):
+    """(engine, pour state) from a checkpoint of this pour, or None (another pour's)."""
+    from .. import checkpoint as CK
+    sst, meta = CK.load(path)
+    if meta.get("scene") != "repose" or meta.get("pour_key") != key:
+        return None
+    st = meta["pour"]
+    if ch.shape == "spheres":
+        hooks = []
+        if ch.nb_base:
+            sink = Sink(ch.r.size + ch.nb_base)
+            sink.parked[ch.r.size:] = True
+            hooks = [sink]
+        sim = Simulation.from_state(sst, mats, threads=kw["threads"], augers=hooks)
+        for h in hooks:
+            h.rebuild(sim, None)
+    else:
+        sim = _ResumedClumps.from_state(sst, mats, threads=kw["threads"])
+        for k in _CLUMP_STATE:
+            a = meta["arrays"]["clump" + k]
+            setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen"
+                                                 else a.dtype))
+        sim.nb = int(sim.com.shape[0])
+    sim.watchdog = kw["watchdog"]
+    return sim, st
+
+
+def run_key(params, sec: Repose) -> str:
+    """Identity of a pour apart from the searched chip-chip frictions: a hash of everything
+    else that decides it (the chips config section without the output/thread settings, and
+    the repose section). An evaluation log entry is reused only under the same key."""
+    import hashlib
+    import json
+    from dataclasses import asdict
+    p = asdict(params)
+    for k in ("output_dir", "threads", "checkpoint_interval", "frame_interval",
+              "series_interval", "scene"):
+        p.pop(k, None)
+    p["chip_chip"].pop("friction", None)
+    p["chip_chip"].pop("rolling_friction", None)
+    p["repose_section"] = asdict(sec)
+    return hashlib.sha256(json.dumps(p, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "rolling",
-              max_iter: int = 8, tol_deg: float = 0.5, bounds=None, progress=None):
+              max_iter: int = 8, tol_deg: float = 0.5, bounds=None, progress=None,
+              log_path=None, checkpoint=None, checkpoint_interval: int = 20000):
     """`chips.repose.calibrate` on DEM pours: response(mu_s, mu_r) pours a heap with those
     chip-chip frictions (same packing seed every time, so the search sees the friction and not
-    the packing) and returns its angle and uncertainty."""
+    the packing) and returns its angle and uncertainty.
+
+    Resume: with `log_path` every finished pour is appended to that JSON-lines file (run key,
+    mu_s, mu_r, angle, sigma, wall time); a later call with the same file and the same run
+    key (`run_key`: every other setting equal) takes finished pours from it instead of pouring
+    again. The pours are deterministic for a seed and the search is a deterministic function
+    of its evaluations, so an interrupted calibration continues where it stopped and ends with
+    the same result. With `checkpoint` (a .npz path) each pour also checkpoints itself every
+    `checkpoint_interval` steps (`pour`), so the pour that was interrupted continues from its
+    last checkpoint too."""
+    import json
+    from pathlib import Path
     cc = params.chip_chip
+    key = run_key(params, sec)
+    done = {}
+    if log_path is not None:
+        log_path = Path(log_path)
+        if log_path.exists():
+            for line in log_path.read_text().splitlines():
+                if not line.strip():
+                    continue
+                e = json.loads(line)
+                if e.get("run_key") == key:
+                    done[(repr(float(e["static_friction"])),
+                          repr(float(e["rolling_friction"])))] = e
+    reused = [0]
+    done_now = []
 
     def response(mu_s, mu_r):
-        out = pour(params, sec, replace(cc, friction=float(mu_s),
-                                        rolling_friction=float(mu_r)))
-        return out["fit"].angle_deg, out["fit"].sigma_deg
+        k = (repr(float(mu_s)), repr(float(mu_r)))
+        if k in done:
+            reused[0] += 1
+            return done[k]["angle_deg"], done[k]["sigma_deg"]
+        i = len(done_now) + reused[0]
 
-    return RP.calibrate(response, target_deg, method=method, bounds=bounds,
-                        static_friction=cc.friction, rolling_friction=cc.rolling_friction,
-                        max_iter=max_iter, tol_deg=tol_deg, progress=progress)
+        def pour_progress(frac, msg):
+            if progress is not None:
+                progress(min(1.0, (i + frac) / max_iter), f"pour {i + 1} (mu_s={mu_s:.4g} "
+                         f"mu_r={mu_r:.4g}): {msg}")
+
+        out = pour(params, sec, replace(cc, friction=float(mu_s),
+                                        rolling_friction=float(mu_r)),
+                   progress=pour_progress if progress is not None else None,
+                   checkpoint=checkpoint, checkpoint_interval=checkpoint_interval)
+        done_now.append(1)
+        fit = out["fit"]
+        if log_path is not None:
+            e = {"run_key": key, "static_friction": float(mu_s),
+                 "rolling_friction": float(mu_r), "angle_deg": fit.angle_deg,
+                 "sigma_deg": fit.sigma_deg, "left_deg": fit.left_deg,
+                 "right_deg": fit.right_deg, "wall_s": out["summary"]["wall_s"],
+                 "shape": sec.shape}
+            log_path.parent.mkdir(parents=True, exist_ok=True)
+            with open(log_path, "a") as fh:
+                fh.write(json.dumps(e) + "\n")
+        return fit.angle_deg, fit.sigma_deg
+
+    res = RP.calibrate(response, target_deg, method=method, bounds=bounds,
+                       static_friction=cc.friction, rolling_friction=cc.rolling_friction,
+                       max_iter=max_iter, tol_deg=tol_deg, progress=progress)
+    if reused[0]:
+        res = replace(res, message=f"{res.message} ({reused[0]} of {res.n_evals} pours taken "
+                      f"from {log_path})")
+    return res

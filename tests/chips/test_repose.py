@@ -138,3 +138,47 @@ def test_bad_input():
         RP.calibrate(synthetic_response, 95.0)
     with pytest.raises(ValueError, match="mode"):
         RP.heap_profile(np.zeros(20), np.zeros(20), np.zeros(20), 1.0, mode="polar")
+
+
+def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
+    """`chips.scenes.repose.calibrate(log_path=...)`: a calibration interrupted during its 4th
+    pour continues from the evaluation log - the finished pours are not repeated, the search
+    ends where the uninterrupted one ends; a log of other settings is not reused."""
+    from types import SimpleNamespace
+
+    import chips
+    from chips.scenes import repose as S
+
+    calls = []
+    stop_at = [None]
+
+    def fake_pour(params, sec, chip_chip=None, progress=None, **checkpoint_kw):
+        calls.append((chip_chip.friction, chip_chip.rolling_friction))
+        if stop_at[0] is not None and len(calls) == stop_at[0]:
+            raise KeyboardInterrupt  # the run is killed during this pour
+        a, s = synthetic_response(chip_chip.friction, chip_chip.rolling_friction)
+        return {"fit": SimpleNamespace(angle_deg=a, sigma_deg=s, left_deg=a, right_deg=a),
+                "summary": {"wall_s": 0.0}}
+
+    monkeypatch.setattr(S, "pour", fake_pour)
+    p, sec = chips.Params(), S.Repose(n_chips=50)
+    kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
+    ref = S.calibrate(p, sec, 41.5, **kw)
+    n_ref = len(calls)
+    assert ref.converged and n_ref == ref.n_evals >= 4
+    log = tmp_path / "cal.log.jsonl"
+    calls.clear()
+    stop_at[0] = 4
+    with pytest.raises(KeyboardInterrupt):
+        S.calibrate(p, sec, 41.5, log_path=log, **kw)
+    assert len(log.read_text().splitlines()) == 3          # the finished pours are logged
+    calls.clear()
+    stop_at[0] = None
+    res = S.calibrate(p, sec, 41.5, log_path=log, **kw)
+    assert len(calls) == n_ref - 3                          # only the missing pours are run
+    assert (res.rolling_friction, res.angle_deg, res.n_evals) == \
+        (ref.rolling_friction, ref.angle_deg, ref.n_evals)
+    assert "3 of" in res.message
+    calls.clear()
+    S.calibrate(p, S.Repose(n_chips=51), 41.5, log_path=log, **kw)
+    assert len(calls) == n_ref                              # other settings: nothing reused
