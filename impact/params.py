@@ -204,17 +204,20 @@ class PenaltyOptions:
         "doc": "hunt-crossley: F = k d^1.5 (1 + chi d'); hertz: F = k d^1.5 + beta sqrt(m* k) "
                "d^0.25 d' (Tsuji / LIGGGHTS 'hertz'); the damping factor is fitted so that the "
                "contact's restitution equals the restitution coefficients above"})
-    stiffness: float = field(default=1.0e10, metadata={
+    stiffness: float = field(default=1.0e13, metadata={
         "unit": "N/m^1.5", "gt": 0.0, "le": 1e18, "source": "assumption",
-        "doc": "Hertz stiffness of the horn/free-mass, free-mass/tool and stop contacts "
-               "((4/3) E* sqrt(R): steel on steel, R = 5 mm)"})
-    dt: float = field(default=1.0e-7, metadata={
+        "doc": "Hertz stiffness of the horn/free-mass, free-mass/tool and stop contacts. "
+               "Default: the stiff limit, i.e. the rigid-impact model of `event` (agrees with "
+               "it within ~3 %, tests/impact/test_agreement.py). Steel on steel with R = 5 mm "
+               "((4/3) E* sqrt(R)) is 1e10: contacts then last 30-40 us, close to the 50 us "
+               "drive period, and take far less drive energy (docs/impact.md, Open)"})
+    dt: float = field(default=2.5e-8, metadata={
         "unit": "s", "gt": 0.0, "le": 1e-3,
         "doc": "fixed time step; refused above contact duration / steps_per_contact"})
     steps_per_contact: int = field(default=20, metadata={
         "ge": 4, "le": 10000,
         "doc": "minimum number of steps per contact duration (the refusal limit)"})
-    max_impact_speed: float = field(default=5.0, metadata={
+    max_impact_speed: float = field(default=10.0, metadata={
         "unit": "m/s", "gt": 0.0, "le": 1000.0, "source": "assumption",
         "doc": "impact speed the contact duration is computed for (checked during the run)"})
 

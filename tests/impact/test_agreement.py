@@ -47,13 +47,14 @@ def test_event_and_stiff_penalty_agree_on_energy_per_hit_and_drive_energy(runs):
 
 
 def test_soft_penalty_contact_longer_than_the_drive_period_disagrees():
-    """The 1e10 N/m^1.5 default: a horn/free-mass contact at 0.5 m/s lasts ~40 us, nearly one
-    20 kHz period, so the horn's velocity reverses during the contact and the drive work
-    averages out - far less energy enters than with instantaneous (Newton) impacts."""
+    """Steel-on-steel Hertz stiffness 1e10 N/m^1.5: a horn/free-mass contact at 0.5 m/s lasts
+    ~40 us, nearly one 20 kHz period, so the horn's velocity reverses during the contact and
+    the drive work averages out - far less energy enters than with instantaneous (Newton)
+    impacts. The default penalty stiffness (1e13, the stiff limit) takes nearly all of it."""
     base = Params(t_end=0.05, settle=0.01, drive=Drive(source="prescribed"))
     ev = impact.solve(base)
-    soft = impact.solve(dc.replace(base, method="penalty"))
-    stiff = impact.solve(dc.replace(base, method="penalty", penalty=dc.replace(
-        base.penalty, stiffness=1e13, dt=7e-8)))
+    soft = impact.solve(dc.replace(base, method="penalty", penalty=dc.replace(
+        base.penalty, stiffness=1e10, dt=1e-7, max_impact_speed=5.0)))
+    stiff = impact.solve(dc.replace(base, method="penalty"))
     assert soft.energy_drive_j < 0.2 * ev.energy_drive_j
     assert stiff.energy_drive_j > 0.5 * ev.energy_drive_j
