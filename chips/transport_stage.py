@@ -75,7 +75,16 @@ def _result_fields(params, m, source, out) -> dict:
 
 
 def solve_repose(params, progress=None) -> dict:
-    out = RS.pour(params, params.repose, progress=progress)
+    """Pour the heap. With an output folder and `checkpoint_interval` > 0 the pour checkpoints
+    itself into `<output_dir>/chips_repose_checkpoint.npz`; an interrupted run continues when the
+    same command is run again into the same folder (the checkpoint is keyed by every pour setting,
+    `chips.scenes.repose.pour`)."""
+    ck = None
+    if params.output_dir and params.checkpoint_interval > 0:
+        from pathlib import Path
+        ck = Path(params.output_dir) / "chips_repose_checkpoint.npz"
+    out = RS.pour(params, params.repose, progress=progress, checkpoint=ck,
+                  checkpoint_interval=int(params.checkpoint_interval) if ck else 0)
     n = out["r"].size
     return dict(scene="repose", x_m=out["x"], v_m_s=np.zeros((n, 3)), w_rad_s=np.zeros((n, 3)),
                 radius_m=out["r"], series_t_s=np.zeros(0), series_ke_j=np.zeros(0),

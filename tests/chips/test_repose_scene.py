@@ -154,3 +154,23 @@ def test_bad_input_names_the_key():
                    d_max=0.6e-3, tube_radius=0.612e-3, n_chips=20)
     with pytest.raises(ValueError, match="tube_radius"):
         R.pour(chips.Params(threads=1), sec)
+
+
+def test_stage_passes_a_checkpoint_in_its_output_folder(tmp_path, monkeypatch):
+    """`rpud chips --scene repose` (chips.solve) checkpoints the pour into the run folder when
+    checkpoint_interval > 0, and not at all without an output folder (the pour itself is
+    tested bit for bit above)."""
+    from chips import transport_stage as TS
+    seen = []
+
+    def fake_pour(params, sec, progress=None, checkpoint=None, checkpoint_interval=0):
+        seen.append((checkpoint, checkpoint_interval))
+        raise RuntimeError("stop here")
+
+    monkeypatch.setattr(TS.RS, "pour", fake_pour)
+    p = chips.Params(scene="repose", checkpoint_interval=777, output_dir=str(tmp_path))
+    with pytest.raises(RuntimeError, match="stop here"):
+        chips.solve(p)
+    with pytest.raises(RuntimeError, match="stop here"):
+        chips.solve(chips.Params(scene="repose", checkpoint_interval=777))
+    assert seen == [(tmp_path / "chips_repose_checkpoint.npz", 777), (None, 0)]
