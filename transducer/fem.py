@@ -43,6 +43,7 @@ cross-section mean of u_z, level by level) separates "longitudinal" (P >= 0.6) f
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -913,3 +914,106 @@ def plot_tradeoff(rows, reference, path=None):
         fig.savefig(tmp, dpi=120)
         os.replace(tmp, path)
     return fig
+
+
+# --------------------------------------------------------------------------- axis profile
+def scalar_basis_from_nodes(points: np.ndarray, cells: np.ndarray, cell_type: str):
+    """Rebuild the scalar Lagrange basis of a VTU-style mesh (``vtu_data`` layout) and the map
+    node -> basis DOF: returns (basis, perm) with values_on_dofs = values_on_nodes[perm].
+
+    ``points`` (N, 2) (r, z); ``cells`` (M, 3) "triangle" (P1) or (M, 6) "triangle6" (P2,
+    vertices first). Nodes are matched to the basis DOF locations by coordinates."""
+    from scipy.spatial import cKDTree
+    from skfem import Basis, ElementTriP1, ElementTriP2, MeshTri
+    if cell_type not in ("triangle", "triangle6"):
+        raise ValueError(f"fe_cell_type = {cell_type!r}: allowed: triangle, triangle6")
+    pts = np.asarray(points, dtype=float)
+    cells = np.asarray(cells, dtype=np.int64)
+    vert = np.unique(cells[:, :3])
+    inv = np.full(pts.shape[0], -1, dtype=np.int64)
+    inv[vert] = np.arange(vert.size)
+    mesh = MeshTri(pts[vert].T.copy(), inv[cells[:, :3]].T.copy())
+    basis = Basis(mesh, ElementTriP2() if cell_type == "triangle6" else ElementTriP1())
+    dist, perm = cKDTree(pts).query(basis.doflocs.T)
+    scale = max(float(np.ptp(pts[:, 1])), float(np.ptp(pts[:, 0])), 1e-300)
+    if basis.N != pts.shape[0] or np.max(dist) > 1e-9 * scale:
+        raise ValueError("fe_points/fe_cells: the nodes do not match a Lagrange "
+                         f"{cell_type} basis of the mesh (max distance {np.max(dist):.3g} m)")
+    return basis, perm
+
+
+def axis_mode_profile(basis, uz_dofs: np.ndarray, samples_per_element: int = 8):
+    """Axial displacement of a mode on the axis r = 0, per unit tip displacement.
+
+    The FE field u_z (scalar Lagrange DOFs ``uz_dofs`` of ``basis``) is evaluated with
+    ``basis.probes`` (exact P1/P2 interpolation inside the containing element;
+    ``samples_per_element`` points per axial mesh level interval) on the axis, or - where the
+    section is hollow (ring bore) - on the innermost meshed radius r_i at that z. Normalised like the tm1d profile:
+    divided by the tip displacement, here the area mean int u_z r dr / int r dr over the tip
+    face z = z_max (the same functional as ``FEModel.tip``), so that u(z_max) ~ 1 and the
+    profile times the stage's tip amplitude is the driven displacement.
+    Returns (z (n,), u (n,), nodes_z (k,)): nodes are the sign changes of u along the samples,
+    refined by linear interpolation between neighbouring samples."""
+    from skfem import FacetBasis, LinearForm, asm
+    mesh = basis.mesh
+    p = mesh.p
+    zmin, zmax = float(p[1].min()), float(p[1].max())
+    lev = np.unique(p[1])
+    # samples strictly inside every axial level interval (skfem's element finder refuses
+    # points on the boundary), the interval ends nudged in by 1e-9 of the interval
+    n = samples_per_element
+    s = np.concatenate([[1e-9], (np.arange(n) + 0.5) / n, [1 - 1e-9]])
+    z = (lev[:-1, None] + s[None, :] * np.diff(lev)[:, None]).ravel()
+    # innermost meshed radius at each z: 0 on the solid axis, r_i inside a ring bore
+    tz = p[1, mesh.t]
+    tr = p[0, mesh.t].min(axis=0)
+    lo, hi = tz.min(axis=0), tz.max(axis=0)
+    order = np.argsort(tr)
+    r_in = np.empty_like(z)
+    for i, zi in enumerate(z):
+        hit = order[(lo[order] < zi) & (hi[order] > zi)]
+        r_in[i] = tr[hit[0]]
+    P = basis.probes(np.vstack([r_in + 1e-9 * float(p[0].max()), z]))
+    u = np.asarray(P @ np.asarray(uz_dofs, dtype=float)).ravel()
+    tol = 1e-10 * (zmax - zmin)
+    facets = mesh.facets_satisfying(lambda x: np.abs(x[1] - zmax) < tol)
+    fb = FacetBasis(mesh, basis.elem, facets=facets)
+    num = float(asm(LinearForm(lambda v, w: v * w.x[0]), fb) @ uz_dofs)
+    den = float(asm(LinearForm(lambda v, w: v * w.x[0]), fb).sum())
+    u_tip = num / den
+    if not np.isfinite(u_tip) or abs(u_tip) < 1e-12 * max(float(np.max(np.abs(u))), 1e-300):
+        raise ValueError("mode: the tip face does not move (u_tip = 0); no tip-normalised "
+                         "profile")
+    u = u / u_tip
+    nodes = []
+    for k in np.nonzero(np.sign(u[:-1]) * np.sign(u[1:]) < 0)[0]:
+        nodes.append(z[k] - u[k] * (z[k + 1] - z[k]) / (u[k + 1] - u[k]))
+    nodes += [z[k] for k in np.nonzero(u[1:-1] == 0.0)[0] + 1]
+    return z, u, np.array(sorted(nodes))
+
+
+def mode_profile_extras(params, out: FE2DOutput) -> dict:
+    """Result keyword arguments for the fe2d working-mode figure (``transducer.Result``):
+    the FE axis profile (:func:`axis_mode_profile` of the SC working mode from the VTU
+    ``mode_shape`` field), its nodal planes, the tm1d profile of the same design as reference
+    (``mode_profile_ref_*``), the config sections and electrode faces for shading.
+
+    ``transducer.solve`` merges this into the fe2d Result (``extra.update(...)``)."""
+    from .geometry import electrode_planes, expand_layers, layer_sections
+    from .transfer_matrix import solve_tm1d
+    d = {}
+    if "mode_shape" in out.fe_point_data:
+        basis, perm = scalar_basis_from_nodes(out.fe_points, out.fe_cells, out.fe_cell_type)
+        uz = np.asarray(out.fe_point_data["mode_shape"])[:, 1][perm]
+        z, u, nodes = axis_mode_profile(basis, uz)
+        d.update(mode_profile_z_m=z, mode_profile_u=u, nodal_planes_z_m=nodes)
+    try:
+        ref = solve_tm1d(dataclasses.replace(params, fidelity="tm1d")).profile
+        d.update(mode_profile_ref_z_m=np.asarray(ref.z_m), mode_profile_ref_u=np.asarray(ref.u))
+    except ValueError:
+        pass  # tm1d finds no working mode for this design: no reference curve
+    sec = layer_sections(params)
+    d.update(section_labels=tuple(s[0] for s in sec),
+             section_z_m=np.array([[s[1], s[2]] for s in sec]),
+             electrode_z_m=electrode_planes(expand_layers(params)))
+    return d

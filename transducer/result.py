@@ -68,6 +68,9 @@ class Result:
     mode_profile_strain_per_m: np.ndarray = field(default_factory=_EMPTY)
     mode_profile_stress_pa_per_m: np.ndarray = field(default_factory=_EMPTY)
     peak_stress_pa: float = float("nan")
+    # fe2d: the tm1d profile of the same design, drawn dashed for comparison (per unit tip)
+    mode_profile_ref_z_m: np.ndarray = field(default_factory=_EMPTY)
+    mode_profile_ref_u: np.ndarray = field(default_factory=_EMPTY)
     section_labels: tuple[str, ...] = ()
     section_z_m: np.ndarray = field(default_factory=_EMPTY)     # (n_sections, 2): z0, z1
     electrode_z_m: np.ndarray = field(default_factory=_EMPTY)
@@ -187,6 +190,7 @@ class Result:
 
     def export(self, folder) -> list[Path]:
         """admittance.csv + admittance.png; circuit_ac.csv/circuit_tran.csv (decimated) when present;
+        transducer_mode_shape.csv/.png (tm1d: u and stress along the stack; fe2d: u_z on the axis);
         for fe2d the FE fields as VTU (points (r, z, 0): x = r, y = z)."""
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -218,7 +222,10 @@ class Result:
             _atomic_savetxt(p, np.column_stack([self.circuit_t_s, self.circuit_v_term_v,
                                                 self.circuit_i_a])[::k], "t_s,v_term_v,i_a")
             out.append(p)
-        if self.mode_profile_z_m.size:
+        if self.fidelity == "fe2d" and (self.mode_profile_z_m.size
+                                        or "mode_shape" in self.fe_point_data):
+            out += self._export_mode_shape_fe2d(folder)
+        elif self.mode_profile_z_m.size:
             out += self._export_mode_shape(folder)
         if self.fe_points.size:
             out.append(self._write_vtu(folder / "transducer_fe2d.vtu"))
@@ -287,6 +294,82 @@ class Result:
         p = folder / "transducer_mode_shape.png"
         tmp = p.with_suffix(".tmp.png")
         self.plot_mode_shape().savefig(tmp, dpi=120)
+        os.replace(tmp, p)
+        return [p_csv, p]
+
+    def fe2d_axis_profile(self):
+        """(z, u per unit tip, nodes) of the fe2d working mode on the axis r = 0: the stored
+        profile, or - when the stage passed only the VTU fields - computed from the
+        ``mode_shape`` point data (:func:`transducer.fem.axis_mode_profile`)."""
+        if self.mode_profile_z_m.size:
+            return self.mode_profile_z_m, self.mode_profile_u, np.asarray(self.nodal_planes_z_m)
+        from .fem import axis_mode_profile, scalar_basis_from_nodes
+        basis, perm = scalar_basis_from_nodes(self.fe_points, self.fe_cells, self.fe_cell_type)
+        uz = np.asarray(self.fe_point_data["mode_shape"])[:, 1][perm]
+        return axis_mode_profile(basis, uz)
+
+    def plot_mode_shape_fe2d(self):
+        """fe2d working mode: axial displacement u_z on the axis (r = 0) at the drive voltage
+        (the short-circuit mode scaled to the driven tip amplitude, as the tm1d figure), the
+        tm1d profile of the same design dashed for comparison, sections shaded and electrode
+        faces drawn when the stage passed the geometry, nodal planes on the axis marked (the
+        working one - nearest the reported section-mean nodal plane - solid)."""
+        from matplotlib.figure import Figure
+        from matplotlib.lines import Line2D
+        zf, uf, nodes = self.fe2d_axis_profile()
+        a = self.tip_amplitude_m * 1e6
+        z, u = zf * 1e3, uf * a
+        fig = Figure(figsize=(8, 4.2))
+        ax = fig.subplots()
+        colors = {"back mass": "#c8d3e0", "horn": "#d9ead3", "front mass": "#e6dcc8"}
+        for lab, (z0, z1) in zip(self.section_labels, np.reshape(self.section_z_m, (-1, 2))):
+            c = "#f6d6a8" if lab.startswith("ceramics") else colors.get(lab, "#eeeeee")
+            ax.axvspan(z0 * 1e3, z1 * 1e3, color=c, alpha=0.6, lw=0)
+            ax.text(0.5 * (z0 + z1) * 1e3, 1.0, lab.replace(" (", "\n("),
+                    transform=ax.get_xaxis_transform(), ha="center", va="bottom", fontsize=7,
+                    rotation=0 if z1 - z0 > 0.02 else 90)
+        for ze in self.electrode_z_m:
+            ax.axvline(ze * 1e3, color="#b8860b", lw=0.6)
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.plot(z, u, color="C0")
+        handles = [Line2D([], [], color="C0", label=f"fe2d u_z on the axis (bore surface in "
+                          f"hollow sections), f_r {self.f_r_hz:.1f} Hz")]
+        if self.mode_profile_ref_z_m.size:
+            ax.plot(self.mode_profile_ref_z_m * 1e3, self.mode_profile_ref_u * a, color="C1",
+                    ls="--", lw=1.0)
+            handles.append(Line2D([], [], color="C1", ls="--", lw=1.0,
+                                  label="tm1d (same design, same tip amplitude)"))
+        main = None
+        if nodes.size and np.isfinite(self.nodal_plane_z_m):
+            main = int(np.argmin(np.abs(nodes - self.nodal_plane_z_m)))
+        for i, zn in enumerate(nodes):
+            m = i == main
+            ax.axvline(zn * 1e3, color="k", ls="-" if m else ":", lw=1.2 if m else 0.8)
+            ax.annotate(f"nodal plane {zn * 1e3:.1f} mm" if m else f"node {zn * 1e3:.1f} mm",
+                        (zn * 1e3, 0.0), xytext=(4, 8), textcoords="offset points", fontsize=7)
+        handles += [Line2D([], [], color="k", lw=1.2, label="working nodal plane (axis)"),
+                    Line2D([], [], color="k", ls=":", lw=0.8, label="other node")]
+        if self.electrode_z_m.size:
+            handles.append(Line2D([], [], color="#b8860b", lw=0.6, label="electrode faces"))
+        ax.annotate(f"tip {a:.3g} \u00b5m (face mean)", (z[-1], u[-1]), xytext=(-95, 0),
+                    textcoords="offset points", fontsize=8, color="C0")
+        ax.set_xlabel("z from the rear face (mm)")
+        ax.set_ylabel("axial displacement u_z (\u00b5m)")
+        ax.set_xlim(z[0], z[-1])
+        ax.legend(handles=handles, fontsize=7, loc="best")
+        ax.set_title(f"working mode at f_r = {self.f_r_hz:.1f} Hz, {self.voltage_amplitude_v:g} V "
+                     "drive (fe2d, axis r = 0)", pad=24 if self.section_labels else 6)
+        fig.tight_layout()
+        return fig
+
+    def _export_mode_shape_fe2d(self, folder: Path) -> list[Path]:
+        z, u, _ = self.fe2d_axis_profile()
+        p_csv = folder / "transducer_mode_shape.csv"
+        _atomic_savetxt(p_csv, np.column_stack([z, u, u * self.tip_amplitude_m]),
+                        "z_m,u_per_tip,u_m")
+        p = folder / "transducer_mode_shape.png"
+        tmp = p.with_suffix(".tmp.png")
+        self.plot_mode_shape_fe2d().savefig(tmp, dpi=120)
         os.replace(tmp, p)
         return [p_csv, p]
 

@@ -74,6 +74,8 @@ def solve(params, *, progress=None, circuit_backend: str = "auto") -> Result:
         warnings.extend(out.warnings)
         extra = dict(fe_points=np.asarray(out.fe_points), fe_cells=np.asarray(out.fe_cells),
                      fe_cell_type=out.fe_cell_type, fe_point_data=dict(out.fe_point_data))
+        from .fem import mode_profile_extras
+        extra.update(mode_profile_extras(params, out))
     else:
         raise ValueError(f"fidelity = {params.fidelity!r}: unknown; allowed: tm1d, fe2d")
     say(0.6, "BVD fit")
