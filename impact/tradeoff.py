@@ -7,9 +7,11 @@ charged to a row).  Two metrics per run: the free-mass/tool impact rate and the 
 hit, each as the relative error against a *converged event-driven reference*: ``event`` with a
 fine step ladder (``steps_per_period`` = ``ref_spp``) and a small chatter threshold
 (``stick_velocity`` = ``ref_stick``) over a long window (``ref_t_end``; see ``CONFIG``).
-The case is the reference unit with the prescribed drive and the horn below the free mass
-(``base_params``: sustained percussion).  Method rows: ``event`` over steps_per_period, stick_velocity and simulated time, ``penalty``
-over dt and contact stiffness, ``ivp`` over rtol (shorter windows: it is the slow reference).
+The case is the design's operating point (``base_params``): the reference unit driven as the
+coupled transducer drives it at 200 V - prescribed 20 kHz, 17 um tip amplitude, default gravity
+(+1.63 m/s^2, toward the rock) - where the percussion is sustained.  Method rows: ``event``
+over steps_per_period, stick_velocity and simulated time, ``penalty`` over dt and contact
+stiffness, ``ivp`` over rtol (shorter windows: it is the slow reference).
 
 The motion is not periodic (chaotic impact sequence), so a finite window carries a statistical
 error: each row carries ``stat_err`` (batch-means standard error of its own value, relative) and
@@ -54,15 +56,16 @@ _COMPILED = [False]
 
 
 def base_params() -> Params:
-    """Reference unit, prescribed drive (20 kHz, 5 um), gravity -1.63 m/s^2 (horn below).
+    """Design operating point: prescribed drive 20 kHz with the 17 um tip amplitude the coupled
+    transducer delivers at 200 V, default gravity (+1.63 m/s^2, toward the rock).
 
-    With gravity toward the rock (the default +1.63) the reference unit stops percussing once
-    the free mass comes to rest on the tool: the horn tip (5 um amplitude) can never reach it
-    across the 0.5 mm minimum clearance free_travel - stroke_rear (ivp: the last impact at
-    0.363 s).  Rate statistics over a window would then measure that chaotic die-out time, not a
-    method's accuracy.  With the horn below, the free mass falls back onto the horn and the
-    percussion is sustained (ivp 0.1 s and event 1 s: 450-780 tool hits per second)."""
-    return Params(drive=Drive(source="prescribed"), gravity=-1.63)
+    This is the case of ``tests/impact/test_agreement.py``; the percussion is sustained there
+    (about 650-690 tool hits per second).  At the prescribed default of 5 um the reference unit
+    stops percussing once the free mass comes to rest on the tool - the horn tip can never reach
+    it across the 0.5 mm minimum clearance free_travel - stroke_rear (ivp: last impact at
+    0.363 s) - so a window statistic there would measure a chaotic die-out time, not a method's
+    accuracy."""
+    return Params(drive=Drive(source="prescribed", amplitude=17e-6))
 
 
 def _warm_up() -> None:

@@ -45,3 +45,20 @@ def test_penalty_breaks_beyond_a_measured_dt_and_refuses_at_the_limit():
     assert pb["first_bad_ratio"] == pytest.approx(0.5)
     assert pb["refusal_ratio"] == pytest.approx(1 / 20, rel=1e-9)
     assert f"{pb['refusal_limit_s']:.4g}" in pb["refusal_message"]
+
+
+def test_tradeoff_case_keeps_percussing():
+    """The tradeoff case must not be the 5 um die-out (free mass at rest on the tool, horn tip
+    0.5 mm away, no horn impacts): horn/free-mass and free-mass/tool impacts go on through the
+    last third of a 0.3 s window at default gravity (toward the rock)."""
+    import dataclasses as dc
+
+    from impact.params import Params
+    from impact.stage import solve
+    p = tradeoff.base_params()
+    assert p.gravity == Params().gravity > 0          # default gravity, toward the rock
+    r = solve(dc.replace(p, t_end=0.3, settle=0.1))
+    late = r.event_t_s >= 0.2
+    horn = (r.event_pair == 0) & (r.event_kind <= 1) & late
+    tool = (r.event_pair == 1) & (r.event_kind <= 1) & late
+    assert horn.sum() >= 20 and tool.sum() >= 20      # >= 200 hits/s of each in the last 0.1 s
