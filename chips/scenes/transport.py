@@ -425,6 +425,20 @@ def diameters(sec: Transport, n: int, rng) -> np.ndarray:
     return P.sample_diameters(psd, n, rng)
 
 
+def ramp_gravity(sim, sec, dt, gravity) -> int:
+    """Ramp -z gravity from `sec.settle_gravity` to `gravity` over `sec.settle_ramp` in 20
+    linear steps (packing, spheres and clumps); returns the steps run."""
+    n_ramp = max(1, int(round(sec.settle_ramp / dt)))
+    sub = max(1, n_ramp // 20)
+    done = 0
+    while done < n_ramp:
+        k = min(sub, n_ramp - done)
+        done += k
+        sim.gravity[2] = -(sec.settle_gravity + (gravity - sec.settle_gravity) * done / n_ramp)
+        sim.run(k)
+    return n_ramp
+
+
 def _settle(sim, sec, dt, gravity, progress=None) -> int:
     """Rain and settle, gravity ramp, rest (module `chips.packing` step 2); returns the steps."""
     chunk = max(1, int(round(2e-3 / dt)))
@@ -447,14 +461,7 @@ def _settle(sim, sec, dt, gravity, progress=None) -> int:
             break
     # phase 2: ramp gravity quasi-statically to the run's gravity (releases the extra elastic
     # overlap through the contact damping, so the charge starts near equilibrium)
-    n_ramp = max(1, int(round(sec.settle_ramp / dt)))
-    sub = max(1, n_ramp // 20)
-    done = 0
-    while done < n_ramp:
-        k = min(sub, n_ramp - done)
-        done += k
-        sim.gravity[2] = -(sec.settle_gravity + (gravity - sec.settle_gravity) * done / n_ramp)
-        sim.run(k)
+    n_ramp = ramp_gravity(sim, sec, dt, gravity)
     steps += n_ramp
     # phase 3: rest at the run's gravity
     n_hold = max(1, int(round(sec.settle_ramp / dt)))

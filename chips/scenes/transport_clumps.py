@@ -146,14 +146,7 @@ def pack(params, sec, world, z0, gravity, progress=None) -> Charge:
                      f"v_max = {v:.3g} m/s")
         if v < sec.settle_v_stop and steps * dt > 0.02:
             break
-    n_ramp = max(1, int(round(sec.settle_ramp / dt)))
-    sub = max(1, n_ramp // 20)
-    done = 0
-    while done < n_ramp:
-        kk = min(sub, n_ramp - done)
-        done += kk
-        sim.gravity[2] = -(sec.settle_gravity + (gravity - sec.settle_gravity) * done / n_ramp)
-        sim.run(kk)
+    n_ramp = T.ramp_gravity(sim, sec, dt, gravity)
     sim.run(n_ramp)
     steps += 2 * n_ramp
     xs = sim.by_id("x")
