@@ -631,45 +631,24 @@ def run_event(Phi, W, R, R1, R2, R3, kinds, hasq, h, M, erest, GR, omega, compli
             # cannot be resolved (x + v h rounds to x at the finest steps: crawl)
             js[ev] = 1
             goff[ev] = min(dot(GR[ev], x), 0.0)
-            ev_t[nev] = t
-            ev_pair[nev] = ev
-            ev_kind[nev] = E_RELEASE
-            ev_v[nev] = 0.0
-            ev_P[nev] = 0.0
-            ev_loss[nev] = 0.0
-            ev_dke[nev] = 0.0
-            ev_vb[nev] = x[IVB]
-            nev += 1
+            nev = log_ev(nev, t, ev, E_RELEASE, 0.0, 0.0, 0.0, 0.0, x[IVB],
+                         ev_t, ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke, ev_vb)
         elif kd == K_ROCK_ON:
             rock = 1
             armed[5] = 0
             if ev == 5:
                 # closed at zero force inside the rock: the opening function starts at 0
                 armed[4] = 0
-            ev_t[nev] = t
-            ev_pair[nev] = 4
-            ev_kind[nev] = E_ROCK_CLOSE
-            ev_v[nev] = x[IVB]
-            ev_P[nev] = 0.0
-            ev_loss[nev] = 0.0
-            ev_dke[nev] = 0.0
-            ev_vb[nev] = x[IVB]
-            nev += 1
+            nev = log_ev(nev, t, 4, E_ROCK_CLOSE, x[IVB], 0.0, 0.0, 0.0, x[IVB],
+                         ev_t, ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke, ev_vb)
         elif kd == K_ROCK_OFF:
             rock = 0
             mn = mode_of(hs, ts, stop, rock)
             if dot(R[mn, ev], x) <= 0.0:
                 armed[ev] = 0          # opened while indented: slot 5 watches re-closing
             armed[5] = 0               # armed after the first step, once -(d + tau d') > 0
-            ev_t[nev] = t
-            ev_pair[nev] = 4
-            ev_kind[nev] = E_ROCK_OPEN
-            ev_v[nev] = x[IVB]
-            ev_P[nev] = 0.0
-            ev_loss[nev] = 0.0
-            ev_dke[nev] = 0.0
-            ev_vb[nev] = x[IVB]
-            nev += 1
+            nev = log_ev(nev, t, 4, E_ROCK_OPEN, x[IVB], 0.0, 0.0, 0.0, x[IVB],
+                         ev_t, ev_pair, ev_kind, ev_v, ev_P, ev_loss, ev_dke, ev_vb)
     fst[0] = t
     ist[0], ist[1], ist[2], ist[3] = hs, ts, stop, rock
     ist[4], ist[5], ist[6], ist[7], ist[8], ist[9] = level, bracketed, iout, nev, missed, nsteps
