@@ -62,12 +62,15 @@ def annulus_volume(r_in: float, r_out: float, h: float) -> float:
 
 def insert_spheres(diameters, g, r_hole: float, h_fill: float, rng: np.random.Generator, *,
                    ztool: float = 0.0, phi: float = 0.0, max_tries: int = 400,
-                   gap: float = 1e-3) -> np.ndarray:
+                   gap: float = 1e-3, sector: float | None = None) -> np.ndarray:
     """Sequential random insertion (module docstring, step 1). `g`: packed auger
     (`auger.pack_auger`) at rest at (phi, ztool), or None (no auger: a plain cylinder of radius
     r_hole). Returns a boolean mask of the placed chips
     and their positions (N, 3) (NaN where not placed). `gap`: extra clearance as a fraction of
-    the radius (the insertion never creates an overlap)."""
+    the radius (the insertion never creates an overlap). `sector` (rad, in (0, pi], no auger
+    only): the chips are placed in the wedge 0 <= theta <= sector between the two planes
+    through the axis at theta = 0 and theta = sector, clear of both (a symmetry domain: the
+    repose scene's half and quarter heaps)."""
     d = np.asarray(diameters, dtype=float)
     n = d.size
     rs = 0.0 if g is None else g[A.G_RS]
@@ -77,6 +80,9 @@ def insert_spheres(diameters, g, r_hole: float, h_fill: float, rng: np.random.Ge
         raise ValueError(f"h_fill = {h_fill} m: allowed: > 0")
     if max_tries < 1:
         raise ValueError(f"max_tries = {max_tries}: allowed: >= 1")
+    if sector is not None and not (g is None and 0.0 < sector <= math.pi):
+        raise ValueError(f"sector = {sector} rad: allowed: in (0, pi], and only without an "
+                         "auger")
     x = np.full((n, 3), np.nan)
     placed = np.zeros(n, dtype=bool)
     order = np.argsort(-d, kind="stable")
@@ -92,12 +98,19 @@ def insert_spheres(diameters, g, r_hole: float, h_fill: float, rng: np.random.Ge
         # tries in batches drawn at once; the first acceptable candidate is taken
         u = rng.random((max_tries, 3))
         rho = np.sqrt(rmin ** 2 + u[:, 0] * (rmax ** 2 - rmin ** 2))
-        th = 2 * math.pi * u[:, 1]
+        th = (2 * math.pi if sector is None else sector) * u[:, 1]
         z = ri * (1 + gap) + u[:, 2] * (h_fill - 2 * ri * (1 + gap))
         cand = np.stack([rho * np.cos(th), rho * np.sin(th), z], axis=1)
+        if sector is not None:
+            # clear of both planes: distances rho sin(theta) and rho sin(sector - theta)
+            clear = (rho * np.sin(th) >= ri * (1 + gap)) & \
+                (rho * np.sin(sector - th) >= ri * (1 + gap))
+            cand = cand[clear]
         done = False
         for b0 in range(0, max_tries, batch):
             cb = cand[b0:b0 + batch]
+            if not cb.shape[0]:
+                break
             if m:
                 near = np.abs(pos[:m, 2] - 0.5 * (cb[:, 2].min() + cb[:, 2].max())) <= \
                     0.5 * np.ptp(cb[:, 2]) + (ri + rad[:m].max()) * (1 + gap)

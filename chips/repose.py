@@ -200,6 +200,30 @@ def _call(response, mu_s, mu_r):
     return ang, sig
 
 
+def search_bounds(bounds=None) -> dict:
+    """The search bounds of `calibrate`: the defaults {"static": (0.1, 1.2), "rolling": (0.0,
+    0.5)} updated with `bounds`, checked."""
+    bnd = {"static": (0.1, 1.2), "rolling": (0.0, 0.5)}
+    bnd.update(bounds or {})
+    for k, (lo, hi) in bnd.items():
+        if k not in ("static", "rolling") or not (0.0 <= lo < hi):
+            raise ValueError(f"bounds[{k!r}] = ({lo}, {hi}): need 0 <= lo < hi")
+    return bnd
+
+
+def bracket_ends(method: str, bounds=None, static_friction: float = 0.6,
+                 rolling_friction: float = 0.1) -> list[tuple[float, float]]:
+    """The two (mu_s, mu_r) points a 1-D `calibrate` evaluates first (both ends of the searched
+    parameter's bounds, the other parameter fixed) - so that a caller can evaluate them
+    beforehand, e.g. in parallel; [] for nelder-mead."""
+    if method not in ("rolling", "static"):
+        return []
+    lo, hi = search_bounds(bounds)[method]
+    if method == "rolling":
+        return [(static_friction, lo), (static_friction, hi)]
+    return [(lo, rolling_friction), (hi, rolling_friction)]
+
+
 def calibrate(response, target_deg: float = 41.5, *, method: str = "rolling",
               bounds=None, static_friction: float = 0.6, rolling_friction: float = 0.1,
               max_iter: int = 12, tol_deg: float = 0.5, xtol: float = 1e-4,
@@ -217,11 +241,7 @@ def calibrate(response, target_deg: float = 41.5, *, method: str = "rolling",
         raise ValueError(f"max_iter = {max_iter}: allowed: integer in [2, 1000]")
     if not (tol_deg > 0):
         raise ValueError(f"tol_deg = {tol_deg}: must be > 0")
-    bnd = {"static": (0.1, 1.2), "rolling": (0.0, 0.5)}
-    bnd.update(bounds or {})
-    for k, (lo, hi) in bnd.items():
-        if k not in ("static", "rolling") or not (0.0 <= lo < hi):
-            raise ValueError(f"bounds[{k!r}] = ({lo}, {hi}): need 0 <= lo < hi")
+    bnd = search_bounds(bounds)
     log = []
 
     def evaluate(mu_s, mu_r, bracket=None):

@@ -3,7 +3,7 @@
     rpud calibrate repose [CONFIG.toml] [--preset fast|paper] [--set KEY=VALUE ...]
                           [--target 41.5] [--method rolling|static|nelder-mead]
                           [--max-iter 8] [--tol 0.5] [--out FILE.toml] [--resume]
-                          [--checkpoint-steps 20000] [--quiet]
+                          [--checkpoint-steps 20000] [--seeds 1] [--jobs 1] [--quiet]
 
 Each evaluation pours a heap (`chips.scenes.repose`, the `chips.repose` section of the config,
 the same packing seed every time) with trial chip-chip frictions and fits its angle
@@ -47,6 +47,14 @@ def add_parsers(subparsers) -> None:
     sp.add_argument("--checkpoint-steps", type=int, default=20000,
                     help="a running pour checkpoints itself every this many steps into "
                     "FILE.pour.npz (default 20000; 0 = never)")
+    sp.add_argument("--seeds", type=int, default=1,
+                    help="packings per evaluation: each evaluation is the mean angle of this "
+                    "many pours with the packing seeds chips.seed, +1, ... (default 1; the "
+                    "heap-to-heap scatter is then part of the uncertainty)")
+    sp.add_argument("--jobs", type=int, default=1,
+                    help="pours run at the same time in this many processes: the bracket "
+                    "ends first, then the packings of an evaluation (default 1; the search "
+                    "and its result are the same)")
     sp.add_argument("--quiet", action="store_true", help="no progress line")
 
 
@@ -74,6 +82,7 @@ def dispatch(args) -> int | None:
         params = _chips_params(args)
         from chips import repose as RP
         from chips.scenes import repose as scene
+        from chips.scenes.repose import DOMAINS
         sec = getattr(params, "repose", None) or scene.Repose()
 
         def progress(frac, msg):
@@ -82,7 +91,8 @@ def dispatch(args) -> int | None:
 
         log_path = args.out.with_suffix(".log.jsonl")
         ck_path = args.out.with_suffix(".pour.npz")
-        for f in (log_path, ck_path):
+        stale = [log_path, ck_path] + sorted(ck_path.parent.glob(ck_path.stem + ".*.npz"))
+        for f in stale:
             if not args.resume and f.exists():
                 f.unlink()
         args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -90,7 +100,8 @@ def dispatch(args) -> int | None:
                               max_iter=args.max_iter, tol_deg=args.tol,
                               bounds={"rolling": (0.0, args.rolling_max)}, progress=progress,
                               log_path=log_path, checkpoint=ck_path,
-                              checkpoint_interval=args.checkpoint_steps)
+                              checkpoint_interval=args.checkpoint_steps, jobs=args.jobs,
+                              seeds=args.seeds)
     except (ValueError, ConfigError) as exc:
         print(f"rpud calibrate repose: {exc}", file=sys.stderr)
         return 2
@@ -99,10 +110,13 @@ def dispatch(args) -> int | None:
     log = "\n".join("# " + line for line in res.log_table().splitlines())
     shape = sec.shape if sec.shape == "spheres" else \
         f"{sec.shape} ({sec.clump_shape}, spacing {sec.clump_spacing:g})"
+    seeds = f"packing seed {params.seed}" if args.seeds == 1 else \
+        f"packing seeds {params.seed}-{params.seed + args.seeds - 1} (mean per evaluation)"
     text = (f"# chip shape of the pours: {shape}; {sec.n_chips} chips drawn, "
             f"d {sec.d_min:g}-{sec.d_max:g} m, tube {sec.tube_radius:g} m, lift "
-            f"{sec.lift_speed:g} m/s, seed {params.seed}\n" + frag + "\n# search log\n" + log
-            + "\n")
+            f"{sec.lift_speed:g} m/s, domain {sec.domain} (a heap of "
+            f"{sec.n_chips * DOMAINS[sec.domain][1]} chips), {seeds}\n" + frag
+            + "\n# search log\n" + log + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
     print(res.log_table())

@@ -24,6 +24,13 @@ uniformly random orientation. The settling test uses the chips' centre speeds (a
 about its contact normal is undamped: the contact law has no twisting resistance).
 Rough base (`base_cover` > 0): one layer of glued chips (PSD spheres, fixed) on the plate.
 
+Symmetry domain (`domain` = "half" | "quarter"): only the wedge y >= 0, or x, y >= 0, of the
+tube and heap is simulated, between mirror planes through the axis (`mirror_planes`; the
+chip-plane pair `mirror_interaction`: frictionless, as a chip's contact with its own mirror
+image is), and the heap is unfolded by its mirror images for the fit (`unfold`). The angle of
+a heap of 2 or 4 times n_chips for the cost of n_chips - the angle grows with the heap's size
+(docs/chips_transport.md s5), so this is how a calibration affords a big heap.
+
 Angle: `chips.repose.repose_angle` in radial mode about the plate centre (x = y = 0): the
 profile of the highest tops per bin of signed radius, a robust line on each flank in the 15-85 %
 height band, the mean of both sides with its uncertainty (docs/chips_particles.md s6); heights
@@ -52,6 +59,8 @@ from .transport import PSD_KINDS, Sink, _check, _f
 
 SHAPES = ("spheres", "clumps")
 CLUMP_SHAPES = ("triangle", "line")
+#: symmetry domains: the wedge angle simulated (rad) and how many mirror copies make the heap
+DOMAINS = {"full": (2.0 * math.pi, 1), "half": (math.pi, 2), "quarter": (0.5 * math.pi, 4)}
 
 
 @dataclass(frozen=True)
@@ -67,8 +76,14 @@ class Repose:
         "triangle or a line (as chips.transport.clump_shape)"})
     clump_spacing: float = _f(1.0, "1", "clumps: centre distance / sphere radius (2 = "
                               "touching; as chips.transport.clump_spacing)", gt=0.0, le=2.0)
-    n_chips: int = _f(800, "1", "chips drawn for the pour (those that fit in the column)",
+    n_chips: int = _f(800, "1", "chips drawn for the pour (those that fit in the column; "
+                      "in a half or quarter domain the chips of that part of the heap)",
                       ge=10, le=10 ** 7)
+    domain: str = field(default="full", metadata={
+        "choices": list(DOMAINS), "doc": "part of the heap simulated: the full heap, or a half "
+        "(the wedge y >= 0) or a quarter (x, y >= 0) between frictionless mirror planes "
+        "through the axis - the heap of 2 or 4 times n_chips at the cost of n_chips "
+        "(docs/chips_transport.md s5.3)"})
     psd: str = field(default="loguniform_mass", metadata={
         "choices": PSD_KINDS, "doc": "size distribution (as chips.transport.psd)"})
     d_min: float = _f(0.4e-3, "m", "smallest chip", gt=0.0, le=0.1)
@@ -107,6 +122,10 @@ class Repose:
         _check(self)
         if not self.d_max >= self.d_min:
             raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
+        if self.domain != "full" and self.base_cover > 0:
+            raise ValueError(f"base_cover = {self.base_cover} with domain = {self.domain!r}: "
+                             "allowed: base_cover = 0 (the glued layer is not built for a "
+                             "symmetry domain) or domain = \"full\"")
         if not self.tube_radius > self.d_max:
             raise ValueError(f"tube_radius = {self.tube_radius} m: allowed: > d_max = "
                              f"{self.d_max} m")
@@ -166,8 +185,10 @@ def _charge(params, sec, rng) -> tuple[_Chips, float]:
         raise ValueError(f"tube_radius = {sec.tube_radius} m: allowed: > the largest chip's "
                          f"bounding radius {0.5 * db.max():.4g} m")
     vol = P.sphere_volume(db).sum()
-    h_col = vol / (sec.column_solid_fraction * math.pi * sec.tube_radius ** 2) + db.max()
-    placed, x = PK.insert_spheres(db, None, sec.tube_radius, h_col, rng, max_tries=200)
+    wedge = DOMAINS[sec.domain][0]
+    h_col = vol / (sec.column_solid_fraction * 0.5 * wedge * sec.tube_radius ** 2) + db.max()
+    placed, x = PK.insert_spheres(db, None, sec.tube_radius, h_col, rng, max_tries=200,
+                                  sector=None if sec.domain == "full" else wedge)
     x, d = x[placed], d[placed]
     x[:, 2] += sec.pour_height
     if sec.shape == "spheres":
@@ -251,6 +272,47 @@ def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolera
     return sim
 
 
+def mirror_interaction(cc: Interaction) -> Interaction:
+    """Chip - mirror-plane pair of a symmetry domain. A chip touching a mirror plane touches
+    its own mirror image: the two move as mirror images, so their contact slips by nothing and,
+    by Newton's third law between mirror-image forces, carries no tangential force - the plane
+    is frictionless. The rolling torques of the pair may differ from zero; the image contact
+    (r_eff = r / 2) limits the torque at mu_r (r / 2) F_n, which the plane (r_eff = r) gives
+    with mu_r / 2 (`kernels.contact.epsd2`: M_max = mu_r r_eff |F_n|). Restitution as the
+    chip-chip pair. (Not mirrored exactly: the normal stiffness - the image overlap is twice the
+    plane's - and the EPSD2 spring; both matter little to a heap at rest.)"""
+    return Interaction(cc.restitution, 0.0, 0.5 * cc.rolling_friction)
+
+
+def mirror_planes(domain: str) -> np.ndarray:
+    """Plane rows (chips.kernels.walls: point, normal, velocity, material): the plate z = 0
+    (material 1) and the domain's mirror planes through the axis (material 3): half y = 0
+    (normal +y), quarter also x = 0 (normal +x)."""
+    normals = [(0.0, 0.0, 1.0)] + {"full": [], "half": [(0.0, 1.0, 0.0)],
+                                   "quarter": [(0.0, 1.0, 0.0), (1.0, 0.0, 0.0)]}[domain]
+    pl = np.zeros((len(normals), PL_COLS))
+    for i, nrm in enumerate(normals):
+        pl[i, 3:6] = nrm
+        pl[i, 9] = 1 if i == 0 else 3
+    return pl
+
+
+def unfold(x, r, domain: str):
+    """The whole heap from the simulated part: the chips and their mirror images in the
+    planes y = 0 (half) or y = 0 and x = 0 (quarter). The radial profile fit then sees a full
+    heap: its left flank (x < 0) is the mirror of the right one in a quarter domain (the
+    uncertainty is then the fit error of one flank), the other half of the half-domain heap
+    in a half domain."""
+    x = np.asarray(x, float)
+    r = np.asarray(r, float)
+    if domain == "full":
+        return x, r
+    flips = [(1.0, 1.0), (1.0, -1.0)] if domain == "half" else \
+        [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)]
+    xs = [x * np.array([fx, fy, 1.0]) for fx, fy in flips]
+    return np.vstack(xs), np.tile(r, len(flips))
+
+
 def _vmax(ch, sim) -> float:
     """Fastest chip centre (clumps: centre of mass; their spin is not counted, as a sphere's
     is not: a clump can spin about the vertical on its contact point for ever - the contact
@@ -292,16 +354,18 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
     mats = [params.chip, params.chip, params.steel]
     plate = Interaction(params.chip_rock.restitution, sec.plate_friction,
                         sec.plate_rolling_friction)
-    tab = pair_table(mats, {(0, 0): cc, (0, 1): plate, (0, 2): params.chip_steel})
-    lim = time_step_limits(rs0, ms0, np.zeros(ns, int), mats, tab, [1, 2],
+    pairs = {(0, 0): cc, (0, 1): plate, (0, 2): params.chip_steel}
+    if sec.domain != "full":
+        mats.append(params.chip)          # material 3: the mirror planes
+        pairs[(0, 3)] = mirror_interaction(cc)
+    tab = pair_table(mats, pairs)
+    lim = time_step_limits(rs0, ms0, np.zeros(ns, int), mats, tab, list(range(1, len(mats))),
                            params.impact_velocity, params.hertz_steps_per_contact)
     c = params.chip
     dt = sec.dt_fraction * rayleigh_time(float(rs0.min()), c.density, c.shear_modulus,
                                          c.poisson_ratio)
     warnings = check_dt(dt, lim, params.unsafe_dt)
-    plane = np.zeros((1, PL_COLS))
-    plane[0, 5] = 1.0
-    plane[0, 9] = 1
+    plane = mirror_planes(sec.domain)
     tube = np.zeros((1, CY_COLS))
     tube[0] = [0.0, 0.0, sec.tube_radius, 1.0, -sec.d_max, 10.0, 0.0, 2]
     top = float(ch.x[:, 2].max())
@@ -387,8 +451,9 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
     t_sim += sim.time
     xf, rf = sim.by_id("x")[:ns], sim.by_id("r")[:ns]
     com = xf if ch.shape == "spheres" else sim.com[:n].copy()
+    xu, ru = unfold(xf, rf, sec.domain)
     try:
-        fit = RP.repose_angle(xf[:, 0], xf[:, 1], xf[:, 2], rf, mode="radial",
+        fit = RP.repose_angle(xu[:, 0], xu[:, 1], xu[:, 2], ru, mode="radial",
                               centre=(0.0, 0.0), z_plate=base_top)
     except ValueError as exc:
         raise ValueError(f"repose: the heap of n_chips = {n} chips cannot be fitted ({exc}); "
@@ -398,6 +463,7 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
                "sigma_deg": fit.sigma_deg, "left_deg": fit.left_deg,
                "right_deg": fit.right_deg, "heap_height_m": fit.height_m,
                "n_chips": int(n), "n_spheres": int(ns), "n_drawn": int(sec.n_chips),
+               "domain": sec.domain, "heap_chips": int(n * DOMAINS[sec.domain][1]),
                "n_base": int(ch.nb_base), "base_top_m": base_top,
                "chip_mass_kg": float(ch.mass.sum()), "dt_s": float(dt),
                "limit_dt_s": float(lim["limit_dt_s"]), "simulated_time_s": float(t_sim),
@@ -487,25 +553,86 @@ def run_key(params, sec: Repose) -> str:
     return hashlib.sha256(json.dumps(p, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
+def _log_entry(key, sec, mu_s, mu_r, seed, out) -> dict:
+    fit = out["fit"]
+    return {"run_key": key, "static_friction": float(mu_s), "rolling_friction": float(mu_r),
+            "seed": int(seed), "angle_deg": fit.angle_deg, "sigma_deg": fit.sigma_deg,
+            "left_deg": fit.left_deg, "right_deg": fit.right_deg,
+            "wall_s": out["summary"]["wall_s"], "shape": sec.shape}
+
+
+def _parallel_pour(job):
+    """One pour in a worker process of `calibrate(jobs > 1)`; returns its log entry. Progress
+    goes to stderr, tagged with the pour's frictions and seed."""
+    import sys
+    params, sec, cc, key, checkpoint, interval = job
+    tag = f"mu_s={cc.friction:.4g} mu_r={cc.rolling_friction:.4g} seed {params.seed}"
+    last = [-1.0]
+
+    def prog(frac, msg):
+        if frac - last[0] >= 0.01:
+            last[0] = frac
+            print(f"  [{frac * 100:5.1f} %] pour ({tag}): {msg}", file=sys.stderr, flush=True)
+
+    out = pour(params, sec, cc, progress=prog, checkpoint=checkpoint,
+               checkpoint_interval=interval)
+    return _log_entry(key, sec, cc.friction, cc.rolling_friction, params.seed, out)
+
+
+def evaluation_stats(angles, sigmas) -> tuple[float, float]:
+    """Angle and uncertainty of one calibration evaluation made of K pours (packings): the mean
+    angle, and sqrt(sum sigma_i^2 / K^2 + s^2 / K) - the fit errors of the mean plus the
+    standard error of the heap-to-heap scatter (s: sample standard deviation of the K angles;
+    K = 1: the pour's own fit)."""
+    a = np.asarray(angles, float)
+    sg = np.asarray(sigmas, float)
+    k = a.size
+    if k == 1:
+        return float(a[0]), float(sg[0])
+    return float(a.mean()), float(math.sqrt(np.sum(sg ** 2) / k ** 2 + a.var(ddof=1) / k))
+
+
 def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "rolling",
               max_iter: int = 8, tol_deg: float = 0.5, bounds=None, progress=None,
-              log_path=None, checkpoint=None, checkpoint_interval: int = 20000):
+              log_path=None, checkpoint=None, checkpoint_interval: int = 20000,
+              jobs: int = 1, seeds: int = 1, executor=None):
     """`chips.repose.calibrate` on DEM pours: response(mu_s, mu_r) pours a heap with those
-    chip-chip frictions (same packing seed every time, so the search sees the friction and not
-    the packing) and returns its angle and uncertainty.
+    chip-chip frictions (the same packing seeds every time, so the search sees the friction
+    and not the packing) and returns its angle and uncertainty.
+
+    seeds K > 1: an evaluation is K pours with the packing seeds chips.seed, +1, ..., +K-1, its
+    angle their mean, its uncertainty `evaluation_stats` (the heap-to-heap scatter counted: it
+    is larger than one fit's error, docs/chips_transport.md s5).
 
     Resume: with `log_path` every finished pour is appended to that JSON-lines file (run key,
-    mu_s, mu_r, angle, sigma, wall time); a later call with the same file and the same run
-    key (`run_key`: every other setting equal) takes finished pours from it instead of pouring
-    again. The pours are deterministic for a seed and the search is a deterministic function
-    of its evaluations, so an interrupted calibration continues where it stopped and ends with
-    the same result. With `checkpoint` (a .npz path) each pour also checkpoints itself every
-    `checkpoint_interval` steps (`pour`), so the pour that was interrupted continues from its
-    last checkpoint too."""
+    mu_s, mu_r, seed, angle, sigma, wall time); a later call with the same file and the same
+    run key (`run_key`: every other setting equal) takes finished pours from it instead of
+    pouring again. The pours are deterministic for a seed and the search is a deterministic
+    function of its evaluations, so an interrupted calibration continues where it stopped and
+    ends with the same result. With `checkpoint` (a .npz path) each pour also checkpoints
+    itself every `checkpoint_interval` steps (`pour`), so the pour that was interrupted
+    continues from its last checkpoint too.
+
+    jobs > 1: the pours known to be needed are poured at the same time in `jobs` processes:
+    first the 2K pours of both bracket ends (`chips.repose.bracket_ends`; the 1-D methods pour
+    both ends first whatever they give), then the K pours of each evaluation. Each of these
+    pours checkpoints into its own file CHECKPOINT.<hash of its frictions and seed>.npz (a
+    resumed search that pours it alone continues from that file). The search itself is
+    unchanged, and so is its result. `executor`: a concurrent.futures executor to use instead
+    (default: processes, spawned)."""
+    import hashlib
     import json
     from pathlib import Path
+    for name, val in (("jobs", jobs), ("seeds", seeds)):
+        if not (isinstance(val, (int, np.integer)) and val >= 1):
+            raise ValueError(f"{name} = {val!r}: allowed: integer >= 1")
     cc = params.chip_chip
     key = run_key(params, sec)
+    seed_list = [int(params.seed) + i for i in range(seeds)]
+
+    def pk(mu_s, mu_r, seed):
+        return repr(float(mu_s)), repr(float(mu_r)), int(seed)
+
     done = {}
     if log_path is not None:
         log_path = Path(log_path)
@@ -515,44 +642,80 @@ def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "r
                     continue
                 e = json.loads(line)
                 if e.get("run_key") == key:
-                    done[(repr(float(e["static_friction"])),
-                          repr(float(e["rolling_friction"])))] = e
-    reused = [0]
-    done_now = []
+                    done[pk(e["static_friction"], e["rolling_friction"],
+                            e.get("seed", params.seed))] = e
+    from_log = set(done)
+    used_log = set()
+    n_poured = [0]
 
-    def response(mu_s, mu_r):
-        k = (repr(float(mu_s)), repr(float(mu_r)))
-        if k in done:
-            reused[0] += 1
-            return done[k]["angle_deg"], done[k]["sigma_deg"]
-        i = len(done_now) + reused[0]
-
-        def pour_progress(frac, msg):
-            if progress is not None:
-                progress(min(1.0, (i + frac) / max_iter), f"pour {i + 1} (mu_s={mu_s:.4g} "
-                         f"mu_r={mu_r:.4g}): {msg}")
-
-        out = pour(params, sec, replace(cc, friction=float(mu_s),
-                                        rolling_friction=float(mu_r)),
-                   progress=pour_progress if progress is not None else None,
-                   checkpoint=checkpoint, checkpoint_interval=checkpoint_interval)
-        done_now.append(1)
-        fit = out["fit"]
+    def record(p, e):
         if log_path is not None:
-            e = {"run_key": key, "static_friction": float(mu_s),
-                 "rolling_friction": float(mu_r), "angle_deg": fit.angle_deg,
-                 "sigma_deg": fit.sigma_deg, "left_deg": fit.left_deg,
-                 "right_deg": fit.right_deg, "wall_s": out["summary"]["wall_s"],
-                 "shape": sec.shape}
             log_path.parent.mkdir(parents=True, exist_ok=True)
             with open(log_path, "a") as fh:
                 fh.write(json.dumps(e) + "\n")
-        return fit.angle_deg, fit.sigma_deg
+        done[p] = e
+        n_poured[0] += 1
+
+    def own_checkpoint(p):
+        if checkpoint is None:
+            return None
+        h = hashlib.sha1(repr(p).encode()).hexdigest()[:10]
+        return Path(checkpoint).with_suffix(f".{h}.npz")
+
+    def pour_all(points):
+        """Pour the missing ones of `points` ((mu_s, mu_r, seed) each)."""
+        todo = [pk(*p) for p in points if pk(*p) not in done]
+        if jobs > 1 and len(todo) > 1:
+            import multiprocessing
+            from concurrent.futures import ProcessPoolExecutor
+            if progress is not None:
+                progress(min(1.0, n_poured[0] / (max_iter * seeds)),
+                         f"{len(todo)} pours in {min(jobs, len(todo))} processes: "
+                         + ", ".join(f"(mu_s={float(a):.4g} mu_r={float(b):.4g} seed {s})"
+                                     for a, b, s in todo))
+            work = [(replace(params, seed=s), sec,
+                     replace(cc, friction=float(a), rolling_friction=float(b)), key,
+                     own_checkpoint((a, b, s)), checkpoint_interval) for a, b, s in todo]
+            ex = executor or ProcessPoolExecutor(
+                max_workers=min(jobs, len(todo)), mp_context=multiprocessing.get_context("spawn"))
+            try:
+                for p, e in zip(todo, ex.map(_parallel_pour, work)):
+                    record(p, e)
+            finally:
+                if executor is None:
+                    ex.shutdown()
+            return
+        for a, b, s in todo:
+            i = n_poured[0]
+
+            def pour_progress(frac, msg, a=a, b=b, s=s, i=i):
+                progress(min(1.0, (i + frac) / (max_iter * seeds)), f"pour {i + 1} "
+                         f"(mu_s={float(a):.4g} mu_r={float(b):.4g} seed {s}): {msg}")
+
+            own = own_checkpoint((a, b, s))
+            out = pour(replace(params, seed=s), sec,
+                       replace(cc, friction=float(a), rolling_friction=float(b)),
+                       progress=pour_progress if progress is not None else None,
+                       checkpoint=own if own is not None and own.exists() else checkpoint,
+                       checkpoint_interval=checkpoint_interval)
+            record((a, b, s), _log_entry(key, sec, a, b, s, out))
+
+    if jobs > 1:
+        pour_all([(a, b, s) for a, b in RP.bracket_ends(method, bounds, cc.friction,
+                                                        cc.rolling_friction)
+                  for s in seed_list])
+
+    def response(mu_s, mu_r):
+        pts = [pk(mu_s, mu_r, s) for s in seed_list]
+        pour_all(pts)
+        used_log.update(p for p in pts if p in from_log)
+        es = [done[p] for p in pts]
+        return evaluation_stats([e["angle_deg"] for e in es], [e["sigma_deg"] for e in es])
 
     res = RP.calibrate(response, target_deg, method=method, bounds=bounds,
                        static_friction=cc.friction, rolling_friction=cc.rolling_friction,
                        max_iter=max_iter, tol_deg=tol_deg, progress=progress)
-    if reused[0]:
-        res = replace(res, message=f"{res.message} ({reused[0]} of {res.n_evals} pours taken "
-                      f"from {log_path})")
+    if used_log:
+        res = replace(res, message=f"{res.message} ({len(used_log)} of "
+                      f"{res.n_evals * seeds} pours taken from {log_path})")
     return res

@@ -1,5 +1,6 @@
 """Angle-of-repose fit on synthetic heaps of known angle; calibration on cheap responses."""
 import math
+import json
 import tomllib
 
 import numpy as np
@@ -182,3 +183,94 @@ def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
     calls.clear()
     S.calibrate(p, S.Repose(n_chips=51), 41.5, log_path=log, **kw)
     assert len(calls) == n_ref                              # other settings: nothing reused
+
+
+def test_dem_calibration_pours_the_bracket_ends_in_parallel(tmp_path, monkeypatch):
+    """`calibrate(jobs=2)`: the two bracket ends are poured at the same time (each waits for
+    the other at a barrier - a serial run would time out), each with its own checkpoint file,
+    both are logged, and the search ends exactly where the serial one ends."""
+    import threading
+    from concurrent.futures import ThreadPoolExecutor
+    from types import SimpleNamespace
+
+    import chips
+    from chips.scenes import repose as S
+
+    calls = []
+    barrier = threading.Barrier(2, timeout=10)
+    ends = {(0.6, 0.0), (0.6, 0.5)}
+    parallel = [False]
+
+    def fake_pour(params, sec, chip_chip=None, progress=None, checkpoint=None, **kw):
+        pt = (chip_chip.friction, chip_chip.rolling_friction)
+        calls.append((pt, None if checkpoint is None else checkpoint.name))
+        if parallel[0] and pt in ends:
+            barrier.wait()
+        a, s = synthetic_response(*pt)
+        return {"fit": SimpleNamespace(angle_deg=a, sigma_deg=s, left_deg=a, right_deg=a),
+                "summary": {"wall_s": 0.0}}
+
+    monkeypatch.setattr(S, "pour", fake_pour)
+    p, sec = chips.Params(), S.Repose(n_chips=50)
+    kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
+    ref = S.calibrate(p, sec, 41.5, **kw)
+    calls.clear()
+    parallel[0] = True
+    log = tmp_path / "cal.log.jsonl"
+    with ThreadPoolExecutor(2) as ex:
+        res = S.calibrate(p, sec, 41.5, log_path=log, checkpoint=tmp_path / "cal.pour.npz",
+                          jobs=2, executor=ex, **kw)
+    assert {c[0] for c in calls[:2]} == ends
+    own = [c[1] for c in calls[:2]]
+    assert len(set(own)) == 2 and all(n.startswith("cal.pour.") and n != "cal.pour.npz"
+                                      for n in own)
+    assert all(c[1] == "cal.pour.npz" for c in calls[2:])   # serial pours: the one file
+    assert res.log_table() == ref.log_table() and res.converged == ref.converged
+    assert len(log.read_text().splitlines()) == res.n_evals == len(calls)
+    assert "taken from" not in res.message
+    with pytest.raises(ValueError, match="jobs"):
+        S.calibrate(p, sec, 41.5, jobs=0, **kw)
+
+
+def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
+    """`calibrate(seeds=3)`: every evaluation is the mean of three pours with the packing seeds
+    seed, seed + 1, seed + 2, its uncertainty counts their scatter (`evaluation_stats`); all
+    pours are logged with their seed, and a resumed search reuses them."""
+    from types import SimpleNamespace
+
+    import chips
+    from chips.scenes import repose as S
+
+    calls = []
+    p, sec = chips.Params(seed=100), S.Repose(n_chips=50)
+
+    def fake_pour(params, sec, chip_chip=None, progress=None, **kw):
+        calls.append((chip_chip.rolling_friction, params.seed))
+        a, s = synthetic_response(chip_chip.friction, chip_chip.rolling_friction)
+        a += 2.0 * (params.seed - 101)          # packings scatter by +-2 deg about the mean
+        return {"fit": SimpleNamespace(angle_deg=a, sigma_deg=s, left_deg=a, right_deg=a),
+                "summary": {"wall_s": 0.0}}
+
+    monkeypatch.setattr(S, "pour", fake_pour)
+    kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
+    one = S.calibrate(chips.Params(seed=101), sec, 41.5, **kw)   # the mean packing alone
+    calls.clear()
+    log = tmp_path / "cal.log.jsonl"
+    res = S.calibrate(p, sec, 41.5, seeds=3, log_path=log, **kw)
+    assert len(calls) == 3 * res.n_evals
+    assert all(sorted(sd for _, sd in calls[3 * i:3 * i + 3]) == [100, 101, 102]
+               for i in range(res.n_evals))
+    # the mean of the three packings is the synthetic response: the same search
+    assert res.n_evals == one.n_evals and abs(res.rolling_friction - one.rolling_friction) < 1e-9
+    a0, s0 = synthetic_response(0.6, 0.0)
+    e0 = res.log[0]
+    assert abs(e0["angle_deg"] - a0) < 1e-9
+    assert abs(e0["sigma_deg"] - math.sqrt(3 * s0 ** 2 / 9 + 4.0 / 3)) < 1e-9
+    assert sorted(json.loads(x)["seed"] for x in log.read_text().splitlines()[:3]) == \
+        [100, 101, 102]
+    calls.clear()
+    again = S.calibrate(p, sec, 41.5, seeds=3, log_path=log, **kw)
+    assert calls == [] and again.log_table() == res.log_table()
+    assert f"{3 * res.n_evals} of {3 * res.n_evals} pours" in again.message
+    with pytest.raises(ValueError, match="seeds"):
+        S.calibrate(p, sec, 41.5, seeds=0, **kw)
