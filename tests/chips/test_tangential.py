@@ -69,3 +69,41 @@ def test_rolling_friction_stop_distance(rolling, tol):
     while sim.v[0, 0] > 0 and sim.time < 0.2:
         sim.step()
     assert abs(sim.x[0, 0] - s_exact) <= tol * s_exact
+
+
+def _sphere_on_fixed_sphere(alpha_deg, mur, mu, t_end=0.02):
+    """Displacement of a sphere resting on a fixed equal sphere (EPSD2 rolling friction), the
+    contact normal alpha off the vertical (gravity tilted by alpha)."""
+    from chips import clump_engine as CE
+    from chips.engine import Watchdog
+    from chips.materials import Interaction, pair_table
+    m = MAT.density * 4 / 3 * math.pi * R ** 3
+    a = math.radians(alpha_deg)
+    com = np.array([[0, 0, 0], [0, 0, 2 * R - 1e-9]])
+    q = np.zeros((2, 4))
+    q[:, 0] = 1
+    tab = pair_table([MAT], {(0, 0): Interaction(0.5, mu, mur)})
+    sim = CE.ClumpSimulation(com, q, np.full(2, m), np.full((2, 3), 0.4 * m * R * R),
+                             np.arange(2), np.zeros((2, 3)), np.full(2, R),
+                             np.zeros(2, np.int32), [MAT], tab,
+                             gravity=(G * math.sin(a), 0.0, -G * math.cos(a)), dt=4e-7,
+                             skin=0.1e-3, rolling="epsd2", threads=1,
+                             watchdog=Watchdog(energy_scale=m * G * R))
+    sim.frozen[0] = True
+    sim.run(int(t_end / sim.dt))
+    return float(np.linalg.norm(sim.com[1] - com[1]))
+
+
+@pytest.mark.parametrize("mur, mu, alpha_hold, alpha_roll", [(1.0, 0.6, 24.0, 29.0),
+                                                             (1.6, 1.2, 36.0, 41.0)])
+def test_sphere_on_sphere_rolls_off_at_tan_alpha_mur_half(mur, mu, alpha_hold, alpha_roll):
+    """Statics of a sphere on an equal sphere, the normal alpha off gravity: no sliding while
+    tan(alpha) < mu; no rolling while the rolling torque, R F_t = R m g sin(alpha), is below
+    the EPSD2 limit mu_r r_eff F_n with r_eff = R / 2: tan(alpha) < mu_r / 2. So mu_r = 1 holds
+    a sphere on a sphere only to 26.6 deg (below atan 0.6 = 31 deg), and mu_r = 2 - a lever arm
+    mu_r r_eff equal to the radius, the normal force at the edge of the particle - is the
+    physical end of the range (docs/chips_transport.md s5.3)."""
+    assert math.tan(math.radians(alpha_hold)) < mur / 2 < math.tan(math.radians(alpha_roll)) \
+        < mu
+    assert _sphere_on_fixed_sphere(alpha_hold, mur, mu) < 1e-2 * R      # elastic springs only
+    assert _sphere_on_fixed_sphere(alpha_roll, mur, mu) > 0.2 * R       # rolling off
