@@ -166,6 +166,9 @@ PRESETS = {
     "paper": {"transport.fidelity": "clumps", "transport.d_min": 0.25e-3,
               "transport.d_max": 1.0e-3, "transport.t_end": 3.0, "transport.sample_dt": 2e-3,
               "checkpoint_interval": 20000,
-              # repose / calibration with the paper run's chips (docs/chips_transport.md s5.2)
-              "repose.shape": "clumps"},
+              # repose / calibration with the paper run's chips: a heap of 4000 clumps as a
+              # quarter of 1000, lifted at 5 mm/s (~10 min per pour on one core;
+              # docs/chips_transport.md s5.3)
+              "repose.shape": "clumps", "repose.domain": "quarter", "repose.n_chips": 1000,
+              "repose.tube_radius": 4.41e-3, "repose.lift_speed": 0.005},
 }

@@ -37,8 +37,11 @@ def add_parsers(subparsers) -> None:
                     help="searched parameter: rolling friction (default), static friction, or both")
     sp.add_argument("--max-iter", type=int, default=8, help="largest number of pours (default 8)")
     sp.add_argument("--tol", type=float, default=0.5, help="stop within this many degrees")
-    sp.add_argument("--rolling-max", type=float, default=1.0,
-                    help="upper bound of the rolling friction search (default 1.0)")
+    sp.add_argument("--rolling-max", type=float, default=2.0,
+                    help="upper bound of the rolling friction search (default 2.0: the EPSD2 "
+                    "limit torque mu_r r_eff F_n with r_eff = R/2 of equal spheres has then "
+                    "the lever arm R, the normal force at the particle's edge; mu_r = 1 holds "
+                    "a sphere on a sphere only to atan(1/2) = 26.6 deg)")
     sp.add_argument("--out", type=Path, default=Path("calibrate_repose.toml"),
                     help="TOML fragment to write (default ./calibrate_repose.toml)")
     sp.add_argument("--resume", action="store_true",

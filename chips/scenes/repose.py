@@ -410,10 +410,12 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
                 st["k"] += ran
                 vmax = _vmax(ch, sim)
                 if progress is not None:
-                    progress(min(1.0, (0.5 if ph == "collapse" else 0.0)
-                                 + 0.5 * st["k"] / n_max),
-                             f"repose {ph}: t = {st['t_sim'] + sim.time:.3g} s, "
-                             f"v_max = {vmax:.3g} m/s")
+                    # fill 0-20 %, lift 20-90 %, collapse 90-100 % (fill and collapse end
+                    # when the chips rest, at the latest after t_max)
+                    frac = 0.9 + 0.1 * st["k"] / n_max if ph == "collapse" else \
+                        0.2 * min(1.0, st["k"] * dt / (1.5 * t_fall))
+                    progress(min(1.0, frac), f"repose {ph}: t = {st['t_sim'] + sim.time:.3g} "
+                             f"s, v_max = {vmax:.3g} m/s")
                 over = st["k"] * dt > (1.5 * t_fall if ph == "fill" else 0.02) and \
                     vmax < sec.v_stop
             if st["k"] >= n_max or over:
@@ -437,6 +439,10 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
                 st["done"] += ran
                 sim.cylinders[0, 4] = -sec.d_max + sec.lift_speed * st["done"] * dt
                 sim.run(ran)
+                if progress is not None and (st["done"] // sub) % 5 == 0:
+                    progress(0.2 + 0.7 * st["done"] / st["n_lift"],
+                             f"repose lift: t = {st['t_sim'] + sim.time:.3g} s, tube edge "
+                             f"{sim.cylinders[0, 4] * 1e3:.3g} mm")
             if st["done"] >= st["n_lift"]:
                 st["steps"] += st["n_lift"]
                 sim = remove_tube(sim)
