@@ -170,5 +170,5 @@ PRESETS = {
               # quarter of 1000, lifted at 5 mm/s (~10 min per pour on one core;
               # docs/chips_transport.md s5.3)
               "repose.shape": "clumps", "repose.domain": "quarter", "repose.n_chips": 1000,
-              "repose.tube_radius": 4.41e-3, "repose.lift_speed": 0.005},
+              "repose.tube_radius": 4.41e-3, "repose.lift_speed": 0.005, "repose.t_max": 5.0},
 }

@@ -2,7 +2,8 @@
 
     rpud calibrate repose [CONFIG.toml] [--preset fast|paper] [--set KEY=VALUE ...]
                           [--target 41.5] [--method rolling|static|nelder-mead]
-                          [--max-iter 8] [--tol 0.5] [--out FILE.toml] [--resume]
+                          [--max-iter 8] [--tol 0.5] [--rolling-max 2.0]
+                          [--static-min 0.1] [--static-max 1.2] [--out FILE.toml] [--resume]
                           [--checkpoint-steps 20000] [--seeds 1] [--jobs 1] [--quiet]
 
 Each evaluation pours a heap (`chips.scenes.repose`, the `chips.repose` section of the config,
@@ -42,6 +43,11 @@ def add_parsers(subparsers) -> None:
                     "limit torque mu_r r_eff F_n with r_eff = R/2 of equal spheres has then "
                     "the lever arm R, the normal force at the particle's edge; mu_r = 1 holds "
                     "a sphere on a sphere only to atan(1/2) = 26.6 deg)")
+    sp.add_argument("--static-min", type=float, default=0.1,
+                    help="lower bound of the static friction search (--method static; "
+                    "default 0.1)")
+    sp.add_argument("--static-max", type=float, default=1.2,
+                    help="upper bound of the static friction search (default 1.2)")
     sp.add_argument("--out", type=Path, default=Path("calibrate_repose.toml"),
                     help="TOML fragment to write (default ./calibrate_repose.toml)")
     sp.add_argument("--resume", action="store_true",
@@ -89,8 +95,7 @@ def dispatch(args) -> int | None:
         sec = getattr(params, "repose", None) or scene.Repose()
 
         def progress(frac, msg):
-            if not args.quiet:
-                print(f"  [{frac * 100:5.1f} %] {msg}", file=sys.stderr, flush=True)
+            print(f"  [{frac * 100:5.1f} %] {msg}", file=sys.stderr, flush=True)
 
         log_path = args.out.with_suffix(".log.jsonl")
         ck_path = args.out.with_suffix(".pour.npz")
@@ -101,7 +106,9 @@ def dispatch(args) -> int | None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         res = scene.calibrate(params, sec, args.target, method=args.method,
                               max_iter=args.max_iter, tol_deg=args.tol,
-                              bounds={"rolling": (0.0, args.rolling_max)}, progress=progress,
+                              bounds={"rolling": (0.0, args.rolling_max),
+                                      "static": (args.static_min, args.static_max)},
+                              progress=None if args.quiet else progress,
                               log_path=log_path, checkpoint=ck_path,
                               checkpoint_interval=args.checkpoint_steps, jobs=args.jobs,
                               seeds=args.seeds)
@@ -127,4 +134,10 @@ def dispatch(args) -> int | None:
     print(f"angle {res.angle_deg:.3f} +- {res.sigma_deg:.3f} deg (target {res.target_deg}) at "
           f"mu_s = {res.static_friction:.4g}, mu_r = {res.rolling_friction:.4g}")
     print(f"wrote {args.out}")
+    if not res.converged and "not bracketed" in res.message:
+        heap = sec.n_chips * DOMAINS[sec.domain][1]
+        print(f"hint: the angle of a lifting-cylinder heap grows with its size up to ~4000 "
+              f"chips (this one: {heap}) and needs a slow lift (5 mm/s); `--preset paper` "
+              "pours such a heap as a quarter domain (docs/chips_transport.md s5.3)",
+              file=sys.stderr)
     return 0 if res.converged else 1

@@ -571,12 +571,12 @@ def _parallel_pour(job):
     """One pour in a worker process of `calibrate(jobs > 1)`; returns its log entry. Progress
     goes to stderr, tagged with the pour's frictions and seed."""
     import sys
-    params, sec, cc, key, checkpoint, interval = job
+    params, sec, cc, key, checkpoint, interval, verbose = job
     tag = f"mu_s={cc.friction:.4g} mu_r={cc.rolling_friction:.4g} seed {params.seed}"
     last = [-1.0]
 
     def prog(frac, msg):
-        if frac - last[0] >= 0.01:
+        if verbose and frac - last[0] >= 0.01:
             last[0] = frac
             print(f"  [{frac * 100:5.1f} %] pour ({tag}): {msg}", file=sys.stderr, flush=True)
 
@@ -681,7 +681,8 @@ def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "r
                                      for a, b, s in todo))
             work = [(replace(params, seed=s), sec,
                      replace(cc, friction=float(a), rolling_friction=float(b)), key,
-                     own_checkpoint((a, b, s)), checkpoint_interval) for a, b, s in todo]
+                     own_checkpoint((a, b, s)), checkpoint_interval, progress is not None)
+                    for a, b, s in todo]
             ex = executor or ProcessPoolExecutor(
                 max_workers=min(jobs, len(todo)), mp_context=multiprocessing.get_context("spawn"))
             try:

@@ -72,3 +72,26 @@ def test_config_show_roundtrips(tmp_path, capsys):
 def test_console_script_help():
     out = subprocess.run([sys.executable, "-m", "rpud.cli", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "rpud run" in out.stdout
+
+
+@pytest.mark.parametrize("flag, value", [("--jobs", "0"), ("--seeds", "0")])
+def test_calibrate_repose_refuses_bad_counts(capsys, flag, value):
+    assert main(["calibrate", "repose", flag, value, "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert f"{flag[2:]} = {value}" in err and "allowed: integer >= 1" in err
+
+
+def test_calibrate_repose_tiny_in_two_processes(tmp_path, capfd):
+    """A tiny calibration with both bracket ends poured in two processes: exit 1 (a 200-chip
+    heap does not reach 41.5 deg), the fragment and a 2-line log written, the hint printed,
+    and --quiet keeps the worker processes quiet too."""
+    sets = ["--set", "chips.repose.n_chips=200", "--set", "chips.repose.tube_radius=1.5e-3",
+            "--set", "chips.repose.lift_speed=0.05", "--set", "chips.repose.v_stop=0.01"]
+    rc = main(["calibrate", "repose", *sets, "--max-iter", "3", "--jobs", "2", "--quiet",
+               "--out", str(tmp_path / "cal.toml")])
+    out, err = capfd.readouterr()        # file descriptors: the workers' output too
+    assert rc == 1 and "not bracketed" in out and "hint:" in err, err
+    assert "pour (" not in err
+    assert (tmp_path / "cal.toml").read_text().count("[chips.chip_chip]") == 1
+    log = (tmp_path / "cal.log.jsonl").read_text().splitlines()
+    assert sorted(json.loads(x)["rolling_friction"] for x in log) == [0.0, 2.0]
