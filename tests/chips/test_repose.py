@@ -141,12 +141,17 @@ def test_bad_input():
         RP.heap_profile(np.zeros(20), np.zeros(20), np.zeros(20), 1.0, mode="polar")
 
 
+def _poured(angle, sigma):
+    """What a fake `chips.scenes.repose.pour` returns: the fit and summary the search reads."""
+    from types import SimpleNamespace
+    return {"fit": SimpleNamespace(angle_deg=angle, sigma_deg=sigma, left_deg=angle,
+                                   right_deg=angle), "summary": {"wall_s": 0.0}}
+
+
 def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
     """`chips.scenes.repose.calibrate(log_path=...)`: a calibration interrupted during its 4th
     pour continues from the evaluation log - the finished pours are not repeated, the search
     ends where the uninterrupted one ends; a log of other settings is not reused."""
-    from types import SimpleNamespace
-
     import chips
     from chips.scenes import repose as S
 
@@ -158,8 +163,7 @@ def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
         if stop_at[0] is not None and len(calls) == stop_at[0]:
             raise KeyboardInterrupt  # the run is killed during this pour
         a, s = synthetic_response(chip_chip.friction, chip_chip.rolling_friction)
-        return {"fit": SimpleNamespace(angle_deg=a, sigma_deg=s, left_deg=a, right_deg=a),
-                "summary": {"wall_s": 0.0}}
+        return _poured(a, s)
 
     monkeypatch.setattr(S, "pour", fake_pour)
     p, sec = chips.Params(), S.Repose(n_chips=50)
@@ -191,8 +195,6 @@ def test_dem_calibration_pours_the_bracket_ends_in_parallel(tmp_path, monkeypatc
     both are logged, and the search ends exactly where the serial one ends."""
     import threading
     from concurrent.futures import ThreadPoolExecutor
-    from types import SimpleNamespace
-
     import chips
     from chips.scenes import repose as S
 
@@ -207,8 +209,7 @@ def test_dem_calibration_pours_the_bracket_ends_in_parallel(tmp_path, monkeypatc
         if parallel[0] and pt in ends:
             barrier.wait()
         a, s = synthetic_response(*pt)
-        return {"fit": SimpleNamespace(angle_deg=a, sigma_deg=s, left_deg=a, right_deg=a),
-                "summary": {"wall_s": 0.0}}
+        return _poured(a, s)
 
     monkeypatch.setattr(S, "pour", fake_pour)
     p, sec = chips.Params(), S.Repose(n_chips=50)
@@ -236,8 +237,6 @@ def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
     """`calibrate(seeds=3)`: every evaluation is the mean of three pours with the packing seeds
     seed, seed + 1, seed + 2, its uncertainty counts their scatter (`evaluation_stats`); all
     pours are logged with their seed, and a resumed search reuses them."""
-    from types import SimpleNamespace
-
     import chips
     from chips.scenes import repose as S
 
@@ -248,8 +247,7 @@ def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
         calls.append((chip_chip.rolling_friction, params.seed))
         a, s = synthetic_response(chip_chip.friction, chip_chip.rolling_friction)
         a += 2.0 * (params.seed - 101)          # packings scatter by +-2 deg about the mean
-        return {"fit": SimpleNamespace(angle_deg=a, sigma_deg=s, left_deg=a, right_deg=a),
-                "summary": {"wall_s": 0.0}}
+        return _poured(a, s)
 
     monkeypatch.setattr(S, "pour", fake_pour)
     kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
