@@ -305,6 +305,23 @@ class MeasuredAugerWall(AugerWall):
         self.fa = np.zeros((0, 3))
         self.ta = np.zeros((0, 3))
 
+    def checkpoint_arrays(self) -> dict:
+        """The wall's state for a checkpoint (contact candidates and history, measured loads)."""
+        return {"aug_cand": self.cand, "aug_ahist": self.ahist, "aug_acc": self.acc,
+                "aug_fa": self.fa, "aug_ta": self.ta}
+
+    @classmethod
+    def from_checkpoint(cls, geom, motion, material, arr):
+        """The wall as `checkpoint_arrays` saved it."""
+        aug = cls(geom, motion, material)
+        aug.cand = arr["aug_cand"].astype(np.int64)
+        aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
+        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        aug.acc = arr["aug_acc"].astype(np.float64)
+        aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
+        aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
+        return aug
+
     def add_forces(self, sim):
         if self.fa.shape[0] != sim.n:
             self.fa = np.zeros((sim.n, 3))
@@ -912,9 +929,8 @@ class Run:
 
     def _engine(self) -> tuple[dict, dict]:
         aug, sink = self.aug, self.sink
-        arrays = {"aug_cand": aug.cand, "aug_ahist": aug.ahist, "aug_acc": aug.acc,
-                  "aug_fa": aug.fa, "aug_ta": aug.ta, "sink_parked": sink.parked,
-                  "sink_idx": sink.idx, "chip_of": self.chip_of}
+        arrays = dict(aug.checkpoint_arrays(), sink_parked=sink.parked, sink_idx=sink.idx,
+                      chip_of=self.chip_of)
         if self.bonds is not None:
             b = self.bonds
             arrays.update(bond_bi_id=b.bi_id, bond_bj_id=b.bj_id, bond_tab=b.tab,
@@ -938,13 +954,7 @@ class Run:
         ctx = _restore_context(meta, output_dir)
         arr = meta["arrays"]
         world, wmotion, params = ctx["world"], ctx["wmotion"], ctx["params"]
-        aug = MeasuredAugerWall(world.geom, wmotion, MAT_STEEL)
-        aug.cand = arr["aug_cand"].astype(np.int64)
-        aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
-        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
-        aug.acc = arr["aug_acc"].astype(np.float64)
-        aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
-        aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
+        aug = MeasuredAugerWall.from_checkpoint(world.geom, wmotion, MAT_STEEL, arr)
         sink = Sink(arr["sink_parked"].size)
         sink.parked = arr["sink_parked"].astype(bool)
         sink.idx = arr["sink_idx"].astype(np.int64)

@@ -258,8 +258,7 @@ class ClumpRun(T.Run):
 
     def _engine(self):
         aug = self.aug
-        arrays = {"aug_cand": aug.cand, "aug_ahist": aug.ahist, "aug_acc": aug.acc,
-                  "aug_fa": aug.fa, "aug_ta": aug.ta}
+        arrays = aug.checkpoint_arrays()
         for k in CLUMP_STATE:
             arrays["clump" + k] = getattr(self.sim, k)
         return self.sim.state(), arrays
@@ -269,13 +268,7 @@ class ClumpRun(T.Run):
         ctx = T._restore_context(meta, output_dir)
         arr = meta["arrays"]
         world, wmotion = ctx["world"], ctx["wmotion"]
-        aug = T.MeasuredAugerWall(world.geom, wmotion, T.MAT_STEEL)
-        aug.cand = arr["aug_cand"].astype(np.int64)
-        aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
-        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
-        aug.acc = arr["aug_acc"].astype(np.float64)
-        aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
-        aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
+        aug = T.MeasuredAugerWall.from_checkpoint(world.geom, wmotion, T.MAT_STEEL, arr)
         sim = _ResumedClumps.from_state(st, world.materials, threads=threads, augers=[aug])
         for k in CLUMP_STATE:
             a = arr["clump" + k]
