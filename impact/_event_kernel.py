@@ -60,6 +60,23 @@ def dot(r, x):
 
 
 @njit(cache=True)
+def solve_active(D, b, act, na, P):
+    """P = the impulses with the contacts act[:na] active (D_AA P_A = -b_A) and the rest 0."""
+    for a in range(3):
+        P[a] = 0.0
+    if na > 0:
+        DA = np.zeros((na, na))
+        bA = np.zeros(na)
+        for i in range(na):
+            bA[i] = -b[act[i]]
+            for j in range(na):
+                DA[i, j] = D[act[i], act[j]]
+        PA = np.linalg.solve(DA, bA)
+        for i in range(na):
+            P[act[i]] = PA[i]
+
+
+@njit(cache=True)
 def impact_lcp(x, hs, ts, stop, compliant, pair, e, M, GR, omega, Pc, Lc, v_hold=0.0):
     """Newton impact of contact ``pair`` (0 horn, 1 tool, 2 rear stop, 3 front stop) on state x
     (velocities updated in place) with the stuck contacts as *unilateral* plastic contacts.
@@ -140,18 +157,7 @@ def impact_lcp(x, hs, ts, stop, compliant, pair, e, M, GR, omega, Pc, Lc, v_hold
             if (mask >> a) & 1:
                 act[na] = a
                 na += 1
-        for a in range(3):
-            P[a] = 0.0
-        if na > 0:
-            DA = np.zeros((na, na))
-            bA = np.zeros(na)
-            for i in range(na):
-                bA[i] = -b[act[i]]
-                for j in range(na):
-                    DA[i, j] = D[act[i], act[j]]
-            PA = np.linalg.solve(DA, bA)
-            for i in range(na):
-                P[act[i]] = PA[i]
+        solve_active(D, b, act, na, P)
         viol = 0.0
         for a in range(nc):
             if (mask >> a) & 1:
@@ -186,17 +192,7 @@ def impact_lcp(x, hs, ts, stop, compliant, pair, e, M, GR, omega, Pc, Lc, v_hold
                 if best[a] > 0.0 or (held >> a) & 1:
                     act[na] = a
                     na += 1
-            DA = np.zeros((na, na))
-            bA = np.zeros(na)
-            for i in range(na):
-                bA[i] = -b[act[i]]
-                for j in range(na):
-                    DA[i, j] = D[act[i], act[j]]
-            PA = np.linalg.solve(DA, bA)
-            for a in range(3):
-                best[a] = 0.0
-            for i in range(na):
-                best[act[i]] = PA[i]
+            solve_active(D, b, act, na, best)
     for i in range(4):
         Pc[i] = 0.0
         Lc[i] = 0.0
