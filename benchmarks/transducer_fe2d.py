@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from transducer.fem import (build_model, harmonic_direct, harmonic_modal, materials_of,
-                            richardson, solve_fe2d, tradeoff, working_mode, plot_tradeoff)
+from transducer.fe2d import build_model, harmonic_direct, harmonic_modal, materials_of, solve_fe2d, working_mode
+from transducer.tradeoff import plot_tradeoff, richardson, tradeoff
 from transducer.geometry import expand_layers
 from transducer.params import Params
 

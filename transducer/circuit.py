@@ -85,6 +85,15 @@ def _ngspice():
     return _NG
 
 
+def ngspice_available() -> bool:
+    """True when the ngspice shared library loads (the ``spice`` circuit backend can run)."""
+    try:
+        _ngspice()
+        return True
+    except RuntimeError:
+        return False
+
+
 def _subcircuit_class():
     from PySpice.Spice.Netlist import SubCircuit
 

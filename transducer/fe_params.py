@@ -1,6 +1,6 @@
 """Options and raw output of the axisymmetric FE fidelity (``fe2d``).
 
-Owned by the FE work (``transducer/fem.py``); ``transducer/params.py`` embeds
+Owned by the FE work (``transducer/fe2d/``); ``transducer/params.py`` embeds
 :class:`FEOptions` in the stage parameters and ``transducer.solve`` turns an
 :class:`FE2DOutput` into the stage ``Result`` (same BVD-fit code path as tm1d).
 """
@@ -54,7 +54,7 @@ class FEOptions:
 
 @dataclass(frozen=True)
 class FE2DOutput:
-    """What ``transducer.fem.solve_fe2d`` returns (SI units)."""
+    """What ``transducer.fe2d.solve_fe2d`` returns (SI units)."""
 
     f_r_hz: float
     f_a_hz: float

@@ -114,3 +114,12 @@ def electrode_planes(segments) -> np.ndarray:
     """Axial positions (m) of the electrode faces: both faces of every ring (shared faces once)."""
     zs = sorted({round(v, 15) for s in segments if s.kind == "piezo" for v in (s.z0, s.z1)})
     return np.array(zs, dtype=float)
+
+
+def figure_sections(params) -> dict:
+    """Result keyword arguments that shade a mode-shape figure: ``section_labels``,
+    ``section_z_m`` (n, 2) from :func:`layer_sections` and the ``electrode_z_m`` faces."""
+    sec = layer_sections(params)
+    return dict(section_labels=tuple(s[0] for s in sec),
+                section_z_m=np.array([[s[1], s[2]] for s in sec]),
+                electrode_z_m=electrode_planes(expand_layers(params)))

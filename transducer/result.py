@@ -300,13 +300,12 @@ class Result:
     def fe2d_axis_profile(self):
         """(z, u per unit tip, nodes) of the fe2d working mode on the axis r = 0: the stored
         profile, or - when the stage passed only the VTU fields - computed from the
-        ``mode_shape`` point data (:func:`transducer.fem.axis_mode_profile`)."""
+        ``mode_shape`` point data (:func:`transducer.fe2d.axis_mode_profile`)."""
         if self.mode_profile_z_m.size:
             return self.mode_profile_z_m, self.mode_profile_u, np.asarray(self.nodal_planes_z_m)
-        from .fem import axis_mode_profile, scalar_basis_from_nodes
-        basis, perm = scalar_basis_from_nodes(self.fe_points, self.fe_cells, self.fe_cell_type)
-        uz = np.asarray(self.fe_point_data["mode_shape"])[:, 1][perm]
-        return axis_mode_profile(basis, uz)
+        from .fe2d import mode_axis_profile
+        return mode_axis_profile(self.fe_points, self.fe_cells, self.fe_cell_type,
+                                 self.fe_point_data["mode_shape"])
 
     def plot_mode_shape_fe2d(self):
         """fe2d working mode: axial displacement u_z on the axis (r = 0) at the drive voltage

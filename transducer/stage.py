@@ -45,8 +45,7 @@ def solve(params, *, progress=None, circuit_backend: str = "auto") -> Result:
         say(0.0, "tm1d: transfer-matrix model")
         out = solve_tm1d(params)
         f_fit, Y_fit = out.fit_freq_hz, out.fit_admittance_s
-        from .geometry import electrode_planes, expand_layers, layer_sections
-        sec = layer_sections(params)
+        from .geometry import figure_sections
         prof = out.profile
         extra = dict(nodal_planes_z_m=out.nodal_planes_z_m, mode_shape_z_m=out.mode_shape_z_m,
                      mode_shape=out.mode_shape, mode_profile_z_m=prof.z_m, mode_profile_u=prof.u,
@@ -55,9 +54,7 @@ def solve(params, *, progress=None, circuit_backend: str = "auto") -> Result:
                      peak_stress_pa=float(np.max(np.abs(prof.stress_per_tip))
                                           * abs(out.tip_displacement_per_volt)
                                           * params.drive.voltage_amplitude),
-                     section_labels=tuple(s[0] for s in sec),
-                     section_z_m=np.array([[s[1], s[2]] for s in sec]),
-                     electrode_z_m=electrode_planes(expand_layers(params)))
+                     **figure_sections(params))
         strain = out.peak_strain_per_tip_m * abs(out.tip_displacement_per_volt) \
             * params.drive.voltage_amplitude
         extra["peak_strain"] = float(strain)
@@ -68,13 +65,13 @@ def solve(params, *, progress=None, circuit_backend: str = "auto") -> Result:
                 "unloaded model has material losses only, so amplitudes at this voltage are an "
                 "upper bound; lower the voltage or add the load")
     elif params.fidelity == "fe2d":
-        from .fem import solve_fe2d
+        from .fe2d import solve_fe2d
         out = solve_fe2d(params, progress=progress)
         f_fit, Y_fit = out.freq_hz, out.admittance_s
         warnings.extend(out.warnings)
         extra = dict(fe_points=np.asarray(out.fe_points), fe_cells=np.asarray(out.fe_cells),
                      fe_cell_type=out.fe_cell_type, fe_point_data=dict(out.fe_point_data))
-        from .fem import mode_profile_extras
+        from .fe2d import mode_profile_extras
         extra.update(mode_profile_extras(params, out))
     else:
         raise ValueError(f"fidelity = {params.fidelity!r}: unknown; allowed: tm1d, fe2d")

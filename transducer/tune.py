@@ -115,7 +115,7 @@ def tune(params: Params | None = None, key: str = "horn.length", target_hz: floa
 
 
 def _f_r_fe2d(params: Params) -> float:
-    from .fem import solve_fe2d
+    from .fe2d import solve_fe2d
     return solve_fe2d(params).f_r_hz
 
 

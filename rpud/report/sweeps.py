@@ -12,7 +12,7 @@ register("rotary", "rotary.tradeoff", "sweep", "stability")
 def transducer_sweep(quick: bool = False) -> list[dict]:
     """fe2d over mesh size and order plus tm1d; errors vs the Richardson-extrapolated f_r."""
     import transducer
-    from transducer.fem import tradeoff
+    from transducer.tradeoff import tradeoff
     sizes = (10e-3, 5e-3, 2.5e-3) if quick else (10e-3, 5e-3, 2.5e-3, 1.25e-3)
     rows, _ = tradeoff(transducer.Params(), sizes=sizes, orders=(1, 2))
     out = []

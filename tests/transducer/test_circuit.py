@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from transducer.bvd import BVD, bvd_impedance
-from transducer.circuit import DriveCircuit, _ngspice, simulate
+from transducer.circuit import DriveCircuit, ngspice_available, simulate
 
 B = BVD(C0=2.75e-9, R1=11.27, L1=0.4374, C1=1.449e-10)
 
@@ -24,20 +24,12 @@ X1 dut 0 bvd
 """
 
 
-def _has_ngspice():
-    try:
-        _ngspice()
-        return True
-    except RuntimeError:
-        return False
-
-
 def test_golden_netlist():
     dc = DriveCircuit(B, 200.0, 10.0, 20000.0, matching="series", matching_inductance=0.02)
     assert dc.netlist().strip() == GOLDEN.strip()
 
 
-@pytest.mark.skipif(not _has_ngspice() and not os.environ.get("CI"), reason="no ngspice")
+@pytest.mark.skipif(not ngspice_available() and not os.environ.get("CI"), reason="no ngspice")
 @pytest.mark.parametrize("matching", ["none", "series", "parallel"])
 def test_ngspice_ac_equals_analytic_bvd(matching):
     dc = DriveCircuit(B, 200.0, 10.0, 20000.0, matching=matching, matching_inductance=0.023)
@@ -50,7 +42,7 @@ def test_ngspice_ac_equals_analytic_bvd(matching):
     assert np.max(np.abs(out.ac_source_current_a - 200 * Is) / np.abs(200 * Is)) < 1e-6
 
 
-@pytest.mark.skipif(not _has_ngspice() and not os.environ.get("CI"), reason="no ngspice")
+@pytest.mark.skipif(not ngspice_available() and not os.environ.get("CI"), reason="no ngspice")
 def test_ngspice_transient_builds_up_toward_steady_state():
     """At f_s the series branch is resistive: the current envelope grows as
     1 - exp(-t / tau) with tau = 2 L1 / (R1 + Rs') toward the analytic steady state."""

@@ -20,8 +20,8 @@ from scipy.optimize import brentq
 from scipy.special import j0, j1
 
 from transducer.fe_params import FEOptions
-from transducer.fem import (build_model, capacitance, clamped_capacitance,
-                            harmonic_direct, harmonic_modal, solve_fe2d, working_mode)
+from transducer.fe2d import (build_model, capacitance, clamped_capacitance,
+                             harmonic_direct, harmonic_modal, solve_fe2d, working_mode)
 from transducer.geometry import Segment
 from transducer.materials import get_material
 from transducer.mesh import build_mesh

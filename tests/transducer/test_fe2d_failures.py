@@ -3,7 +3,7 @@ set-up are refused with errors that name the key, bad FE options are refused."""
 import pytest
 
 from transducer.fe_params import FEOptions
-from transducer.fem import solve_fe2d
+from transducer.fe2d import solve_fe2d
 from transducer.geometry import Segment
 from transducer.mesh import build_mesh, electrode_faces
 from transducer.params import Layer, Params, reference_layers

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from transducer.fe_params import FEOptions
-from transducer.fem import richardson, tradeoff
+from transducer.tradeoff import richardson, tradeoff
 from transducer.geometry import expand_layers
 from transducer.mesh import build_mesh
 from transducer.params import Layer, Params, reference_layers
@@ -92,7 +92,7 @@ def test_tradeoff_rows():
 def test_single_thread_blas_restores():
     from threadpoolctl import threadpool_info
 
-    from transducer.fem import single_thread_blas
+    from transducer.fe2d import single_thread_blas
 
     def blas_threads():
         return [d["num_threads"] for d in threadpool_info() if d["user_api"] == "blas"]

@@ -1,4 +1,4 @@
-"""fe2d working-mode profile on the axis (transducer.fem.axis_mode_profile) and its export.
+"""fe2d working-mode profile on the axis (transducer.fe2d.axis_mode_profile) and its export.
 
 Oracle: the first free-free longitudinal mode of a uniform slender bar, u(z) = cos(pi z / L)
 (per unit tip displacement: -cos(pi z / L)), nodal plane at L / 2.
@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from transducer.fe_params import FEOptions
-from transducer.fem import (axis_mode_profile, build_model, full_fields, node_vector,
-                            scalar_basis_from_nodes, vtu_data, working_mode)
+from transducer.fe2d import (axis_mode_profile, build_model, full_fields, node_vector,
+                             scalar_basis_from_nodes, vtu_data, working_mode)
 from transducer.geometry import Segment
 from transducer.materials import get_material
 from transducer.mesh import build_mesh
@@ -75,7 +75,7 @@ def test_stage_fe2d_exports_mode_shape(tmp_path):
     """transducer.solve (fe2d) -> Result.export writes transducer_mode_shape.png/.csv; with the
     extras (tm1d reference, sections) the figure carries the dashed tm1d curve."""
     import transducer
-    from transducer.fem import mode_profile_extras
+    from transducer.fe2d import mode_profile_extras
     from transducer.params import Params
     p = Params(fidelity="fe2d", fe=FEOptions(mesh_size=5e-3))
     res = transducer.solve(p, circuit_backend="analytic")

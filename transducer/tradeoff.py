@@ -1,0 +1,131 @@
+"""Speed against accuracy of the transducer stage: fe2d over mesh size and order, and tm1d.
+
+Errors against a converged reference: the f_r of P2 Richardson-extrapolated over three mesh
+sizes, the tip amplitude of the finest P2 run. ``plot_tradeoff`` draws error against wall time.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .fe_params import FE2DOutput
+from .fe2d import solve_fe2d
+from .transfer_matrix import solve_tm1d
+
+
+def richardson(h: np.ndarray, f: np.ndarray) -> tuple[float, float]:
+    """(f*, p) from three results on a sequence of sizes h1 > h2 > h3, f(h) = f* + C h^p.
+
+    The rate p solves (f1 - f2)/(f2 - f3) = (h1^p - h2^p)/(h2^p - h3^p) (bisection on
+    p in [0.3, 12]); Richardson, Phil. Trans. R. Soc. A 210 (1911) 307.
+    """
+    (h1, h2, h3), (f1, f2, f3) = np.asarray(h, float), np.asarray(f, float)
+    ratio = (f1 - f2) / (f2 - f3)
+    g = lambda p: (h1 ** p - h2 ** p) / (h2 ** p - h3 ** p) - ratio
+    lo, hi = 0.3, 12.0
+    if not (g(lo) < 0 < g(hi)):
+        raise ValueError(f"richardson: results {f} are not in the asymptotic range "
+                         f"(ratio {ratio:.3g}); allowed: monotone convergence")
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if g(mid) < 0 else (lo, mid)
+    p = 0.5 * (lo + hi)
+    C = (f2 - f3) / (h2 ** p - h3 ** p)
+    return float(f3 - C * h3 ** p), float(p)
+
+
+def tradeoff(params, sizes=(10e-3, 5e-3, 2.5e-3, 1.25e-3), orders=(1, 2), *,
+             reference_sizes=(2.5e-3, 1.25e-3, 0.625e-3), include_tm1d: bool = True,
+             progress=None):
+    """Speed against accuracy of fe2d over mesh size and element order (and tm1d).
+
+    Returns ``(rows, reference)``: rows of dicts ``label, fidelity, mesh_size_m, order,
+    n_dofs, wall_s, f_r_hz, f_r_err, tip_m_per_v, tip_err``. The f_r reference is the
+    Richardson extrapolation of P2 on ``reference_sizes``; the tip reference is the finest
+    P2 run (the tip amplitude at f_r is set by the losses and converges less regularly).
+    wall_s times ``solve_fe2d`` (mesh, assembly, both eigenproblems, sweep, fields) or
+    ``solve_tm1d`` - the model alone, without the circuit.
+    """
+    from dataclasses import replace
+    say = progress or (lambda frac, msg: None)
+    runs = {}
+    todo = sorted({(h, o) for h in sizes for o in orders} | {(h, 2) for h in reference_sizes},
+                  key=lambda t: (-t[0], t[1]))
+    for k, (h, o) in enumerate(todo):
+        say(k / (len(todo) + 1), f"tradeoff: P{o} h = {h * 1e3:.3g} mm")
+        p = replace(params, fidelity="fe2d",
+                    fe=replace(params.fe, mesh_size=h, element_order=o))
+        t0 = time.perf_counter()
+        out = solve_fe2d(p)
+        wall = time.perf_counter() - t0
+        n = _count_dofs(out)
+        runs[(h, o)] = (wall, out, n)
+    ref_f = [runs[(h, 2)][1].f_r_hz for h in reference_sizes]
+    f_ref, rate = richardson(np.array(reference_sizes), np.array(ref_f))
+    tip_ref = abs(runs[(min(reference_sizes), 2)][1].tip_displacement_per_volt)
+    rows = []
+    for o in orders:
+        for h in sizes:
+            wall, out, n = runs[(h, o)]
+            tip = abs(out.tip_displacement_per_volt)
+            rows.append(dict(label=f"fe2d P{o} h={h * 1e3:.3g} mm", fidelity="fe2d",
+                             mesh_size_m=h, order=o, n_dofs=n, wall_s=wall,
+                             f_r_hz=out.f_r_hz, f_r_err=abs(out.f_r_hz / f_ref - 1),
+                             tip_m_per_v=tip, tip_err=abs(tip / tip_ref - 1)))
+    if include_tm1d:
+        p = replace(params, fidelity="tm1d")
+        t0 = time.perf_counter()
+        out = solve_tm1d(p)
+        wall = time.perf_counter() - t0
+        tip = abs(out.tip_displacement_per_volt)
+        rows.append(dict(label="tm1d", fidelity="tm1d", mesh_size_m=float("nan"), order=0,
+                         n_dofs=0, wall_s=wall, f_r_hz=out.f_r_hz,
+                         f_r_err=abs(out.f_r_hz / f_ref - 1), tip_m_per_v=tip,
+                         tip_err=abs(tip / tip_ref - 1)))
+    say(1.0, "tradeoff: done")
+    return rows, dict(f_r_hz=f_ref, rate=rate, tip_m_per_v=tip_ref,
+                      sizes=tuple(reference_sizes), f_r_runs=tuple(ref_f))
+
+
+def _count_dofs(out: FE2DOutput) -> int:
+    """Displacement DOFs (2 per node) of a run, from its output mesh."""
+    return 2 * int(out.fe_points.shape[0])
+
+
+def plot_tradeoff(rows, reference, path=None):
+    """Error against wall time (log-log), f_r and tip amplitude; returns the Figure."""
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(9, 4))
+    axs = fig.subplots(1, 2)
+    for ax, key, title in ((axs[0], "f_r_err", "f_r error vs extrapolated P2"),
+                           (axs[1], "tip_err", "tip amplitude error vs finest P2")):
+        for o, mk in ((1, "s-"), (2, "o-")):
+            rr = [r for r in rows if r["fidelity"] == "fe2d" and r["order"] == o]
+            if rr:
+                ax.loglog([r["wall_s"] for r in rr], [max(r[key], 1e-9) for r in rr], mk,
+                          label=f"fe2d P{o}")
+                for r in rr:
+                    ax.annotate(f"{r['mesh_size_m'] * 1e3:.3g}", (r["wall_s"], max(r[key], 1e-9)),
+                                fontsize=7, textcoords="offset points", xytext=(3, 3))
+        for r in rows:
+            if r["fidelity"] == "tm1d":
+                ax.loglog([r["wall_s"]], [max(r[key], 1e-9)], "r*", ms=12, label="tm1d")
+        ax.axhline(1e-3, color="0.6", ls=":", lw=0.8)
+        ax.set_xlabel("wall time (s)")
+        ax.set_ylabel("relative error")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"transducer speed vs accuracy (reference f_r {reference['f_r_hz']:.1f} Hz, "
+                 f"observed P2 rate {reference['rate']:.2f}; labels: h in mm)", fontsize=9)
+    fig.tight_layout()
+    if path is not None:
+        import os
+        from pathlib import Path
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(".tmp.png")
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, path)
+    return fig
+
