@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from rpud.fields import check
+
 
 @dataclass(frozen=True)
 class FEOptions:
@@ -36,20 +38,7 @@ class FEOptions:
                "at the top of the sweep"})
 
     def __post_init__(self):
-        from dataclasses import fields
-        for f in fields(self):
-            v, md = getattr(self, f.name), f.metadata
-            if "choices" in md and v not in md["choices"]:
-                raise ValueError(f"{f.name} = {v!r}: unknown value; allowed: "
-                                 f"{', '.join(md['choices'])}")
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                ok = (v == v and ("gt" not in md or v > md["gt"])
-                      and ("ge" not in md or v >= md["ge"])
-                      and ("le" not in md or v <= md["le"]))
-                if not ok:
-                    lo = f"> {md['gt']}" if "gt" in md else f">= {md.get('ge')}"
-                    raise ValueError(f"{f.name} = {v} {md.get('unit', '')}: out of range; "
-                                     f"allowed: {lo} and <= {md.get('le')}")
+        check(self)
 
 
 @dataclass(frozen=True)

@@ -13,8 +13,9 @@ to the dataclass (``layers[3].outlet_diameter = ...``).
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
+
+from rpud.fields import check
 
 from .fe_params import FEOptions
 from .materials import BUILTIN_NAMES, InlineMaterial
@@ -23,39 +24,6 @@ TUNED_HORN_LENGTH = 0.126755
 """Total stepped-horn length (m) that puts the tm1d f_r of the reference design at 20.0 kHz
 (``transducer.tune(Params(), "horn.length", 20000.0)`` gives 0.1267547 m; DESIGN.md s3:
 63.4 + 63.4 mm)."""
-
-
-def _finite(key: str, value, unit: str = "") -> None:
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"{key} = {value} {unit}".rstrip() + ": not a finite number; "
-                         "allowed: a finite number")
-
-
-def _bound(key: str, value, unit: str, *, gt=None, ge=None, lt=None, le=None) -> None:
-    """Raise ValueError("<key> = <value> <unit>: ...; allowed: <range>") if out of range."""
-    _finite(key, value, unit)
-    ok = ((gt is None or value > gt) and (ge is None or value >= ge)
-          and (lt is None or value < lt) and (le is None or value <= le))
-    if not ok:
-        lo = f"> {gt}" if gt is not None else (f">= {ge}" if ge is not None else "")
-        hi = f"< {lt}" if lt is not None else (f"<= {le}" if le is not None else "")
-        rng = " and ".join(s for s in (lo, hi) if s)
-        raise ValueError(f"{key} = {value} {unit}: out of range; allowed: {rng} {unit}".rstrip())
-
-
-def _meta(fields, obj, prefix: str = "") -> None:
-    """Check the gt/ge/lt/le/choices metadata of every field (also when built from Python)."""
-    for f in fields:
-        v = getattr(obj, f.name)
-        md = f.metadata
-        if v is None or isinstance(v, bool):
-            continue
-        if isinstance(v, (int, float)):
-            _bound(prefix + f.name, v, md.get("unit", ""), gt=md.get("gt"), ge=md.get("ge"),
-                   lt=md.get("lt"), le=md.get("le"))
-        if "choices" in md and v not in md["choices"]:
-            raise ValueError(f"{prefix}{f.name} = {v!r}: unknown value; allowed: "
-                             f"{', '.join(map(str, md['choices']))}")
 
 
 @dataclass(frozen=True)
@@ -91,8 +59,7 @@ class Layer:
         "gt": 0.0, "lt": 1.0, "doc": "step horn: step position as a fraction of the horn length"})
 
     def __post_init__(self):
-        from dataclasses import fields
-        _meta(fields(self), self)
+        check(self)
         if self.poling == 0:
             raise ValueError("poling = 0: a ring must be poled; allowed: +1 or -1")
         if self.inner_diameter >= self.outer_diameter:
@@ -168,8 +135,7 @@ class Drive:
                "(2 pi / n)^2 / 12 must be << 1 / (2 Q))"})
 
     def __post_init__(self):
-        from dataclasses import fields
-        _meta(fields(self), self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -187,8 +153,7 @@ class Sweep:
         "gt": 1.0, "le": 10.0, "doc": "mode search band upper edge, relative to target_frequency"})
 
     def __post_init__(self):
-        from dataclasses import fields
-        _meta(fields(self), self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -204,8 +169,7 @@ class TM1DOptions:
                "(Rayleigh-Love lateral inertia, Graff 1975 s8.2)"})
 
     def __post_init__(self):
-        from dataclasses import fields
-        _meta(fields(self), self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -247,9 +211,8 @@ class Params:
         return mat
 
     def __post_init__(self):
-        from dataclasses import fields
         from .materials import PiezoMaterial, get_material
-        _meta(fields(self), self)
+        check(self)
         if not isinstance(self.layers, tuple):
             object.__setattr__(self, "layers", tuple(self.layers))
         for name in self.materials:
