@@ -2,11 +2,12 @@
 from __future__ import annotations
 
 import os
-import tempfile
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from rpud import npz
 
 _EMPTY = lambda: np.zeros(0)  # noqa: E731
 
@@ -118,54 +119,14 @@ class Result:
 
     # ------------------------------------------------------------------------------------
     def to_npz(self, path) -> None:
-        """Write all fields to ``path`` atomically (temp file + os.replace)."""
-        path = Path(path)
-        data = {}
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if f.name == "fe_point_data":
-                for k, a in v.items():
-                    data[f"fe_point_data/{k}"] = np.asarray(a)
-            elif isinstance(v, tuple):
-                data[f.name] = np.array(list(v), dtype=str)
-            else:
-                data[f.name] = np.asarray(v)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp.npz")
-        os.close(fd)
-        try:
-            np.savez(tmp, **data)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        """Write all fields to ``path`` atomically (the one npz convention, :func:`rpud.npz.save`:
+        ``fe_point_data`` as "fe_point_data/<name>" entries)."""
+        npz.save(self, path)
 
     @classmethod
     def from_npz(cls, path) -> "Result":
-        with np.load(path, allow_pickle=False) as z:
-            kw, pdata = {}, {}
-            for name in z.files:
-                if name.startswith("fe_point_data/"):
-                    pdata[name.split("/", 1)[1]] = z[name]
-            for f in fields(cls):
-                if f.name == "fe_point_data":
-                    kw[f.name] = pdata
-                    continue
-                if f.name not in z.files:
-                    continue
-                a = z[f.name]
-                t = str(f.type)
-                if t == "float":
-                    kw[f.name] = float(a)
-                elif t == "complex":
-                    kw[f.name] = complex(a)
-                elif t == "str":
-                    kw[f.name] = str(a)
-                elif t.startswith("tuple"):
-                    kw[f.name] = tuple(str(s) for s in a)
-                else:
-                    kw[f.name] = a
-        return cls(**kw)
+        """The Result that :meth:`to_npz` wrote (:func:`rpud.npz.load`)."""
+        return npz.load(cls, path)
 
     # ------------------------------------------------------------------------------------
     def plot_admittance(self):
