@@ -173,8 +173,15 @@ def test_reference_design_fe2d_vs_tm1d_reported(capsys):
               f"({100 * d:+.2f} %); f_a {o1.f_a_hz:.1f} / {o2.f_a_hz:.1f} Hz; tip "
               f"{abs(o1.tip_displacement_per_volt) * 1e6:.3f} / "
               f"{abs(o2.tip_displacement_per_volt) * 1e6:.3f} um/V")
-    assert d < 0            # the FE adds radial inertia and shoulder compliance: lower f_r
-    assert abs(d) < 0.1
+    # How the bound was chosen: the FE adds radial inertia and the compliance of the horn
+    # shoulder and ring bore, so its f_r is lower. Converged (P2 Richardson over h = 2.5, 1.25,
+    # 0.625 mm: 19280.65 Hz, rate 1.79) d = -3.597 %; the conforming FE converges from above,
+    # so the default mesh (h 2.5 mm) gives -3.535 % and h 5 mm -3.404 % (measured,
+    # docs/transducer_fe2d.md). The band [-3.65 %, -3.35 %] holds every mesh from 5 mm to
+    # converged with a 0.05 % margin; the eigensolver (tol 1e-12) adds nothing visible. A model
+    # regression of the size of the lateral inertia alone (tm1d Rayleigh-Love: -0.19 %) or of a
+    # 0.5 % error in every modulus (f ~ sqrt(E): 0.25 %) leaves the band.
+    assert -0.0365 < d < -0.0335
     assert o2.mode_kinds[list(o2.modes_hz).index(o2.f_r_hz)] == "longitudinal"
     # the nodal plane lies in the Langevin half (flange), between rear face and horn
     assert 0.0 < o2.nodal_plane_z_m < 0.1
