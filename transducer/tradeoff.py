@@ -1,5 +1,7 @@
 """Speed against accuracy of the transducer stage: fe2d over mesh size and order, and tm1d.
 
+``sweep``/``stability`` are the rows ``rpud tradeoff transducer`` charts (rpud/report/sweeps.py).
+
 Errors against a converged reference: the f_r of P2 Richardson-extrapolated over three mesh
 sizes, the tip amplitude of the finest P2 run. ``plot_tradeoff`` draws error against wall time.
 """
@@ -11,6 +13,7 @@ import numpy as np
 
 from .fe_params import FE2DOutput
 from .fe2d import solve_fe2d
+from .params import Params
 from .transfer_matrix import solve_tm1d
 
 
@@ -129,3 +132,30 @@ def plot_tradeoff(rows, reference, path=None):
         os.replace(tmp, path)
     return fig
 
+
+def sweep(quick: bool = False) -> list[dict]:
+    """Rows ``{label, wall_s, error, metric, default}`` of ``rpud tradeoff transducer``
+    (rpud/tradeoff.py): fe2d over mesh size and order plus tm1d; errors vs the
+    Richardson-extrapolated f_r and the finest P2 tip amplitude (:func:`tradeoff`, default
+    design)."""
+    sizes = (10e-3, 5e-3, 2.5e-3) if quick else (10e-3, 5e-3, 2.5e-3, 1.25e-3)
+    rows, _ = tradeoff(Params(), sizes=sizes, orders=(1, 2))
+    out = []
+    for r in rows:
+        default = r["fidelity"] == Params().fidelity
+        out.append({"label": r["label"], "wall_s": r["wall_s"], "error": r["f_r_err"], "metric": "f_r",
+                    "default": default})
+        out.append({"label": r["label"], "wall_s": r["wall_s"], "error": r["tip_err"],
+                    "metric": "tip amplitude", "default": False})
+    return out
+
+
+def stability(quick: bool = False) -> list[dict]:
+    """Where fe2d stops resolving the working mode: the coarsest mesh with f_r error <= 0.1 %."""
+    rows = [r for r in sweep(quick) if r["metric"] == "f_r" and r["label"].startswith("fe2d")]
+    ok = [r for r in rows if r["error"] <= 1e-3]
+    bad = [r for r in rows if r["error"] > 1e-3]
+    return [{"method": "fe2d", "what": "mesh too coarse for the wavelength",
+             "limit": f"f_r error <= 0.1 % needs {', '.join(r['label'] for r in ok) or 'finer meshes'}",
+             "behaviour": "coarser: " + (", ".join(f"{r['label']} {r['error']:.2%}" for r in bad) or "none in sweep")
+             + "; flagged in the result's warnings below transducer.fe.min_points_per_wavelength"}]

@@ -89,6 +89,27 @@ def test_tradeoff_rows():
     assert all(r["wall_s"] > 0 for r in rows)
 
 
+def test_tradeoff_sweep_and_stability_rows(monkeypatch):
+    """``rpud tradeoff transducer`` rows from the tradeoff rows (its FE runs faked here; the
+    real runs are ``test_tradeoff_rows``): an f_r and a tip row per run, only the default
+    fidelity's f_r row marked default, stability names the meshes on each side of 0.1 %."""
+    import transducer.tradeoff as tt
+    fake = [dict(label="fe2d P2 h=5 mm", fidelity="fe2d", wall_s=0.5, f_r_err=2e-3, tip_err=1e-3),
+            dict(label="fe2d P2 h=2.5 mm", fidelity="fe2d", wall_s=1.0, f_r_err=6e-4, tip_err=7e-4),
+            dict(label="tm1d", fidelity="tm1d", wall_s=0.01, f_r_err=3.7e-2, tip_err=2e-2)]
+    calls = []
+    monkeypatch.setattr(tt, "tradeoff", lambda p, sizes, orders: (calls.append(sizes), (fake, {}))[1])
+    rows = tt.sweep(quick=True)
+    assert calls == [(10e-3, 5e-3, 2.5e-3)]
+    assert [(r["label"], r["metric"], r["error"]) for r in rows[:2]] == [
+        ("fe2d P2 h=5 mm", "f_r", 2e-3), ("fe2d P2 h=5 mm", "tip amplitude", 1e-3)]
+    assert [r["label"] for r in rows if r["default"]] == ["tm1d"]    # Params().fidelity
+    assert all(r["metric"] == "f_r" for r in rows if r["default"])
+    st = tt.stability(quick=True)[0]
+    assert st["limit"] == "f_r error <= 0.1 % needs fe2d P2 h=2.5 mm"
+    assert st["behaviour"].startswith("coarser: fe2d P2 h=5 mm 0.20%")
+
+
 def test_single_thread_blas_restores():
     from threadpoolctl import threadpool_info
 
