@@ -3,6 +3,7 @@ friction), numba kernels under an engine with one visible step order. See docs/c
 from . import _jit  # noqa: F401  (fixes the numba threading layer before any kernel compiles)
 from .engine import BlowUpError, Simulation
 from .params import PRESETS, Params
+from .preflight import preflight  # noqa: F401  (cross-field checks rpud runs before any stage)
 from .stage import Result, ToolMotion, resume, solve
 
 __all__ = ["Params", "PRESETS", "solve", "resume", "Result", "ToolMotion", "Simulation",

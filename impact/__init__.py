@@ -6,6 +6,7 @@
 events, slow reference).  See docs/impact.md.
 """
 from .params import Params, PRESETS
+from .preflight import preflight  # noqa: F401  (cross-field checks rpud runs before any stage)
 from .result import HornDrive, Result
 from .stage import solve, build_model
 from . import sweeps  # noqa: F401
