@@ -15,7 +15,7 @@ from typing import Any
 
 from . import __version__
 from .config import ConfigError, Config, describe, resolve, schema_classes
-from .pipeline import RunError, default_folder, run
+from .pipeline import RunError, check_run, default_folder, preflight, run
 from .stages import available, params_classes, presets
 
 EPILOG = """examples:
@@ -153,6 +153,8 @@ def _cmd_run(args, stages, only=None) -> int:
         print(f"run folder: {outcome.folder.resolve()}")
         return 0
     config = _resolve(args, stages)
+    folder = args.out or default_folder()
+    check_run(config, stages, folder, only)      # refused here: nothing has run or been printed
     if getattr(args, "tune", None):
         import transducer
         target = args.target if args.target is not None else config.transducer.target_frequency
@@ -160,7 +162,6 @@ def _cmd_run(args, stages, only=None) -> int:
         print(f"tuned {args.tune} = {tuned.value:.6g} m -> f_r = {tuned.result.f_r_hz:.2f} Hz "
               f"(target {target:.2f} Hz)")
         config = Config(sections={**config.sections, "transducer": tuned.params})
-    folder = args.out or default_folder()
     if not args.quiet:
         print(f"stages available: {', '.join(stages)}")
     outcome = run(config, stages, folder, only=only, force=args.force, quiet=args.quiet,
@@ -183,7 +184,7 @@ def _cmd_config(args, stages) -> int:
     if args.config_command == "check":
         if not args.config:
             raise ConfigError("rpud config check FILE: give the file to check")
-        _resolve(args, stages)
+        preflight(_resolve(args, stages), stages)
         print(f"{args.config}: OK")
         return 0
     if args.config_command == "show":

@@ -229,10 +229,15 @@ def build(cls: type, data: dict, path: str = "") -> Any:
     except ConfigError:
         raise
     except (ValueError, TypeError) as exc:
-        msg = str(exc)
-        if path and not msg.startswith(path):
-            msg = f"{path}.{msg}" if _KEY_IN_MSG.match(msg) else f"{path}: {msg}"
-        raise ConfigError(msg) from exc
+        raise ConfigError(in_section(path, str(exc))) from exc
+
+
+def in_section(path: str, msg: str) -> str:
+    """A stage's message about one of its keys ("d_max = ...") with the section path prefixed
+    ("chips.transport.d_max = ..."); a message that names no key gets "path: " in front."""
+    if not path or msg.startswith(path):
+        return msg
+    return f"{path}.{msg}" if _KEY_IN_MSG.match(msg) else f"{path}: {msg}"
 
 
 # --------------------------------------------------------------------------- dotted keys

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
-from .config import Config, digest, to_dict
+from .config import Config, ConfigError, digest, in_section, to_dict
 from .io import atomic_write_json, atomic_write_text
 from .progress import Progress
 from .stages import ORDER, Stage, in_default_run
@@ -135,6 +135,52 @@ def plan(stages: dict[str, Stage], config: Config, only: list[str] | None) -> li
     return [n for n in ORDER if n in wanted]
 
 
+def check_folder(folder: Path, flag: str = "--out") -> None:
+    """Refuse a folder that cannot be made before anything is written: a file at its place or
+    at one of its parents, or a nearest existing folder (itself or a parent) not writable."""
+    folder = Path(folder)
+    for p in (folder, *folder.parents):
+        if not p.exists():
+            continue
+        if not p.is_dir():
+            where = "is a file" if p == folder else f"lies below the file {p}"
+            raise RunError(f"{flag} = {folder}: {where}; allowed: a folder, or a new path whose "
+                           "existing parents are folders")
+        if not os.access(p, os.W_OK | os.X_OK):
+            raise RunError(f"{flag} = {folder}: the folder {p} is not writable; allowed: a "
+                           "writable folder, or a new path inside one")
+        return
+
+
+def preflight(config: Config, stages: dict[str, Stage], names: list[str] | None = None) -> None:
+    """Every selected stage's cross-field checks, before any stage runs (DESIGN.md s10).
+
+    A stage may export ``preflight(params) -> None`` raising ``ValueError("key = value unit:
+    ...; allowed: ...")`` for what its Params alone decide (geometry that does not fit, an
+    unstable time step); the key gets its section prefixed and the error is a ConfigError.
+    ``names``: the stages to check (default: every built stage)."""
+    for name in stages if names is None else names:
+        check = getattr(stages[name].module, "preflight", None)
+        if check is None:
+            continue
+        try:
+            check(config.sections[name])
+        except ValueError as exc:
+            raise ConfigError(in_section(name, str(exc))) from exc
+
+
+def check_run(config: Config, stages: dict[str, Stage], folder: Path,
+              only: list[str] | None = None) -> list[str]:
+    """What :func:`run` refuses before it writes anything: the plan, the folder, the stages'
+    preflight checks. Returns the stages to run, in order."""
+    names = plan(stages, config, only)
+    if not names:
+        raise RunError("no stage to run; available stages: " + (", ".join(stages) or "none"))
+    check_folder(folder)
+    preflight(config, stages, names)
+    return names
+
+
 def prepare_folder(folder: Path, force: bool) -> None:
     summary = folder / "summary.json"
     if summary.exists() and not force:
@@ -156,11 +202,10 @@ def _setup_log(folder: Path) -> logging.Handler:
 def run(config: Config, stages: dict[str, Stage], folder: Path, *, only: list[str] | None = None,
         force: bool = False, quiet: bool = False, use_cache: bool = True,
         command: list[str] | None = None, echo=print) -> RunOutcome:
-    """Run the pipeline into ``folder``; see the module docstring for what it writes."""
-    names = plan(stages, config, only)
-    if not names:
-        raise RunError("no stage to run; available stages: " + (", ".join(stages) or "none"))
+    """Run the pipeline into ``folder``; see the module docstring for what it writes.
+    Everything :func:`check_run` refuses is refused before the folder is made."""
     folder = Path(folder)
+    names = check_run(config, stages, folder, only)
     prepare_folder(folder, force)
     handler = _setup_log(folder)
     t_start = time.perf_counter()
@@ -295,6 +340,7 @@ def resume(stage: Stage, checkpoint: Path, folder: Path, *, force: bool = False,
     if not hasattr(stage.module, "resume"):
         raise RunError(f"stage {stage.name} cannot resume from a checkpoint")
     folder = Path(folder)
+    check_folder(folder)
     prepare_folder(folder, force)
     handler = _setup_log(folder)
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
@@ -348,5 +394,5 @@ def clear_cache(stage: str | None = None) -> None:
     shutil.rmtree(target, ignore_errors=True)
 
 
-__all__ = ["run", "plan", "RunError", "RunOutcome", "default_folder", "cache_dir", "versions",
-           "clear_cache", "ORDER"]
+__all__ = ["run", "plan", "check_run", "check_folder", "preflight", "RunError", "RunOutcome",
+           "default_folder", "cache_dir", "versions", "clear_cache", "ORDER"]

@@ -69,7 +69,9 @@ def dispatch(args) -> int | None:
         print("rpud study: choose one of " + ", ".join(STUDIES), file=sys.stderr)
         return 2
     from ..config import ConfigError
+    from ..pipeline import check_folder, plan, preflight
     from . import factors as F
+    from .executors import check_executor
     from .cases import PipelineRunner
     try:
         data, table = _load(args)
@@ -86,15 +88,17 @@ def dispatch(args) -> int | None:
         executor = args.executor or table.get("executor", "local")
         workers = args.workers if args.workers is not None else table.get("workers")
         scheduler = args.scheduler or table.get("scheduler")
-        if workers is not None and workers < 1:
-            raise ValueError(f"--workers {workers}: must be >= 1")
+        # refused before any folder exists or any case runs
+        check_executor(executor, workers, scheduler)
         out = args.out or _default_out(args.study)
+        check_folder(out)
         mod = _module(args.study)
         mod.check_args(seeds, levels or None)
         runner = PipelineRunner(file=None, preset=args.preset, sets=tuple(args.sets), data=data)
         from .cases import Case
         try:                                                # fail before any folder exists
-            runner.config(Case.make("reference", F.factor_overrides({}), 1))
+            config, stages = runner.config(Case.make("reference", F.factor_overrides({}), 1))
+            preflight(config, stages, plan(stages, config, ["chips"]))
         except ConfigError as exc:
             import re
             m = re.search(r"'(\w+(?:\.\w+)+)'", str(exc)) or re.match(r"(\w+(?:\.\w+)+)", str(exc))
@@ -106,7 +110,7 @@ def dispatch(args) -> int | None:
         summary = mod.run(runner, out, seeds=seeds, factor_levels=levels or None, executor=executor,
                           workers=workers, scheduler=scheduler, force=args.force,
                           progress=False if args.quiet else None)
-    except (ConfigError, ValueError, RuntimeError) as exc:
+    except (ConfigError, ValueError, RuntimeError) as exc:   # RunError is a RuntimeError
         print(f"rpud: error: {exc}", file=sys.stderr)
         return 2
     print(f"{args.study}: {summary['cases_unique']} cases ({summary['cases_ran']} ran, "

@@ -188,13 +188,76 @@ def run_dask(fn: Callable, items: Iterable[tuple[Any, tuple]], on_done: Callback
             cluster.close()
 
 
+CONNECT_TIMEOUT_S = 3.0   #: a scheduler on the network answers a TCP connect in milliseconds
+
+
+def check_scheduler(address: str, timeout: float = CONNECT_TIMEOUT_S) -> None:
+    """Refuse a dask scheduler address that no scheduler answers, within ``timeout`` seconds
+    (dask's own ``Client`` waits 30 s and then raises OSError). Two steps: a TCP connect (a
+    refused port, an unknown host, a host that does not answer), then dask's handshake on that
+    address (something else listening there: the dashboard port 8787, a proxy). Only tcp/tls
+    addresses (and bare HOST:PORT) are checked."""
+    import socket
+    from urllib.parse import urlsplit
+    text = address if "://" in address else f"tcp://{address}"
+    url = urlsplit(text)
+    if url.scheme not in ("tcp", "tls"):
+        return
+    head = f"--scheduler = {address}"
+    allowed = "allowed: the address of a running scheduler, tcp://HOST:PORT (`dask scheduler`)"
+    try:
+        host, port = url.hostname, url.port or 8786
+    except ValueError as exc:
+        raise ValueError(f"{head}: not an address ({exc}); {allowed}") from None
+    if not host:
+        raise ValueError(f"{head}: no host; {allowed}")
+    try:
+        socket.create_connection((host, port), timeout=timeout).close()
+    except OSError as exc:
+        reason = "no answer" if isinstance(exc, socket.timeout) else (exc.strerror or str(exc))
+        raise ValueError(f"{head}: no dask scheduler reachable at {host}:{port} ({reason}, "
+                         f"{timeout:g} s connect timeout); {allowed}") from None
+    try:
+        _handshake(text, timeout)
+    except Exception as exc:  # noqa: BLE001 - whatever answers there, it is not a scheduler
+        raise ValueError(f"{head}: {host}:{port} answers, but not as a dask scheduler (the "
+                         f"dask handshake failed: {type(exc).__name__}); {allowed}") from None
+
+
+def _handshake(address: str, timeout: float) -> None:
+    """Open and close one dask comm (its handshake) to ``address``; skipped inside a running
+    event loop (the caller's loop cannot be blocked; the Client then reports)."""
+    import asyncio
+    try:
+        asyncio.get_running_loop()
+        return
+    except RuntimeError:
+        pass
+    from distributed.comm import connect
+
+    async def probe():
+        comm = await connect(address, timeout=timeout)
+        await comm.close()
+    asyncio.run(probe())
+
+
+def check_executor(executor: str, workers: int | None = None,
+                   scheduler: str | None = None) -> None:
+    """What a study refuses before it starts: the executor name, --workers, --scheduler."""
+    if executor not in ("local", "dask"):
+        raise ValueError(f"--executor {executor!r}: not one of 'local', 'dask'")
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers {workers}: must be >= 1")
+    if scheduler and executor != "dask":
+        raise ValueError("--scheduler is only for --executor dask")
+    if scheduler:
+        check_scheduler(scheduler)
+
+
 def run_items(fn: Callable, items, on_done: Callback, *, executor: str = "local",
               workers: int | None = None, scheduler: str | None = None) -> None:
+    check_executor(executor, workers, scheduler)
     if executor == "local":
-        if scheduler:
-            raise ValueError("--scheduler is only for --executor dask")
         run_local(fn, items, on_done, workers=workers)
-    elif executor == "dask":
-        run_dask(fn, items, on_done, workers=workers, scheduler=scheduler)
     else:
-        raise ValueError(f"--executor {executor!r}: not one of 'local', 'dask'")
+        run_dask(fn, items, on_done, workers=workers, scheduler=scheduler)
