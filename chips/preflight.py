@@ -77,13 +77,16 @@ def _transport_geometry(params) -> None:
                          f"{2.0 * gap:.4g} m); allowed: < {lim:.4g} m")
     z_exit = sec.exit_height if sec.exit_height > 0 else z_b + geom.flute_length
     if not sec.h_bed < z_exit:
-        where = ("exit_height" if sec.exit_height > 0 else
-                 "the top of the flight at rest, clearance + tool amplitude + auger.flute_length"
-                 + (" (tool.source = coupled: amplitude taken as 0)" if tool.source != "prescribed"
-                    else ""))
-        raise ValueError(f"transport.h_bed = {sec.h_bed} m: the bed stands above the flute (its "
-                         f"chips would start above the exit height {z_exit:.4g} m = {where}); "
-                         f"allowed: < {z_exit:.4g} m")
+        if sec.exit_height > 0:
+            where = f"transport.exit_height = {z_exit} m"
+        else:
+            coupled = " (coupled: taken as 0 before the impact stage)" if \
+                tool.source != "prescribed" else ""
+            where = (f"clearance {z_b - amplitude:.4g} m + tool amplitude {amplitude:.4g} m"
+                     f"{coupled} + auger.flute_length {geom.flute_length:.4g} m")
+        raise ValueError(f"transport.h_bed = {sec.h_bed} m: the bed stands above the flute, "
+                         f"whose top (where chips count as discharged) is at {where}; allowed: "
+                         f"< {z_exit:.4g} m")
 
 
 def _dt_scene(params):

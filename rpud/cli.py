@@ -154,7 +154,7 @@ def _cmd_run(args, stages, only=None) -> int:
         return 0
     config = _resolve(args, stages)
     folder = args.out or default_folder()
-    check_run(config, stages, folder, only)      # refused here: nothing has run or been printed
+    check_run(config, stages, folder, only, args.force)   # refused here: nothing ran or printed
     if getattr(args, "tune", None):
         import transducer
         target = args.target if args.target is not None else config.transducer.target_frequency

@@ -135,10 +135,14 @@ def plan(stages: dict[str, Stage], config: Config, only: list[str] | None) -> li
     return [n for n in ORDER if n in wanted]
 
 
-def check_folder(folder: Path, flag: str = "--out") -> None:
+def check_folder(folder: Path, flag: str = "--out", *, force: bool = True) -> None:
     """Refuse a folder that cannot be made before anything is written: a file at its place or
-    at one of its parents, or a nearest existing folder (itself or a parent) not writable."""
+    at one of its parents, or a nearest existing folder (itself or a parent) not writable;
+    without ``force``, also a finished run (``summary.json``) in it."""
     folder = Path(folder)
+    if not force and (folder / "summary.json").exists():
+        raise RunError(f"{folder} holds a finished run (summary.json exists); "
+                       "use --force to overwrite it or --out to pick another folder")
     for p in (folder, *folder.parents):
         if not p.exists():
             continue
@@ -170,22 +174,19 @@ def preflight(config: Config, stages: dict[str, Stage], names: list[str] | None 
 
 
 def check_run(config: Config, stages: dict[str, Stage], folder: Path,
-              only: list[str] | None = None) -> list[str]:
+              only: list[str] | None = None, force: bool = False) -> list[str]:
     """What :func:`run` refuses before it writes anything: the plan, the folder, the stages'
     preflight checks. Returns the stages to run, in order."""
     names = plan(stages, config, only)
     if not names:
         raise RunError("no stage to run; available stages: " + (", ".join(stages) or "none"))
-    check_folder(folder)
+    check_folder(folder, force=force)
     preflight(config, stages, names)
     return names
 
 
 def prepare_folder(folder: Path, force: bool) -> None:
-    summary = folder / "summary.json"
-    if summary.exists() and not force:
-        raise RunError(f"{folder} holds a finished run (summary.json exists); "
-                       "use --force to overwrite it or --out to pick another folder")
+    check_folder(folder, force=force)
     folder.mkdir(parents=True, exist_ok=True)
     for stale in ("summary.json", "FAILED.txt"):
         (folder / stale).unlink(missing_ok=True)
@@ -205,7 +206,7 @@ def run(config: Config, stages: dict[str, Stage], folder: Path, *, only: list[st
     """Run the pipeline into ``folder``; see the module docstring for what it writes.
     Everything :func:`check_run` refuses is refused before the folder is made."""
     folder = Path(folder)
-    names = check_run(config, stages, folder, only)
+    names = check_run(config, stages, folder, only, force)
     prepare_folder(folder, force)
     handler = _setup_log(folder)
     t_start = time.perf_counter()
@@ -340,7 +341,6 @@ def resume(stage: Stage, checkpoint: Path, folder: Path, *, force: bool = False,
     if not hasattr(stage.module, "resume"):
         raise RunError(f"stage {stage.name} cannot resume from a checkpoint")
     folder = Path(folder)
-    check_folder(folder)
     prepare_folder(folder, force)
     handler = _setup_log(folder)
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")

@@ -184,6 +184,13 @@ def test_out_below_a_file_is_refused(tmp_path, capsys, nothing_runs, argv, out, 
     assert (tmp_path / "afile").read_text() == "not a folder"
 
 
+def test_finished_run_folder_is_refused_before_anything_prints(tmp_path, capsys, nothing_runs):
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "summary.json").write_text("{}")
+    assert main(["run", "--out", "r"]) == 2
+    assert "--force" in _one_error(capsys)
+
+
 def test_preflight_in_a_study_reference_is_refused(tmp_path, capsys, nothing_runs):
     assert main(["study", "sweep", "--preset", "fast", "--set", "chips.dt_fraction=0.3",
                  "--out", "s"]) == 2
