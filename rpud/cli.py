@@ -158,7 +158,10 @@ def _cmd_run(args, stages, only=None) -> int:
     if getattr(args, "tune", None):
         import transducer
         target = args.target if args.target is not None else config.transducer.target_frequency
-        tuned = transducer.tune(config.transducer, args.tune, target)
+        try:
+            tuned = transducer.tune(config.transducer, args.tune, target)
+        except ValueError as exc:               # a key it cannot tune, a target it cannot reach
+            raise ConfigError(f"--tune {args.tune} --target {target:g}: {exc}") from exc
         print(f"tuned {args.tune} = {tuned.value:.6g} m -> f_r = {tuned.result.f_r_hz:.2f} Hz "
               f"(target {target:.2f} Hz)")
         config = Config(sections={**config.sections, "transducer": tuned.params})

@@ -61,6 +61,17 @@ def test_non_positive_definite_material_is_refused(tmp_path, capsys):
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.parametrize("tune, words", [("horn.lengthx", ["--tune horn.lengthx", "allowed: horn.length"]),
+                                         ("layers[9].length", ["--tune layers[9].length", "out of range"])])
+def test_tune_errors_are_one_line(tmp_path, capsys, tune, words):
+    assert main(["transducer", "--tune", tune, "--out", "t", "--no-report"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("rpud: error: "), err
+    for w in words:
+        assert w in err[0], (w, err)
+    assert not (tmp_path / "t").exists()
+
+
 def test_config_show_roundtrips(tmp_path, capsys):
     assert main(["config", "show", "--set", "transducer.drive.voltage_amplitude=150"]) == 0
     text = capsys.readouterr().out
