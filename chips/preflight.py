@@ -32,7 +32,11 @@ of a clump sphere), so nothing is refused for them; `unsafe_dt = true` lifts the
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from rpud.fields import allowed_range
 
 from .auger import AugerGeometry
 from .materials import pair_table
@@ -44,6 +48,19 @@ def preflight(params) -> None:
     if params.scene == "transport":
         _transport_geometry(params)
     _time_step(params)
+
+
+def _allowed(unit: str = "", **bound: float) -> str:
+    """'allowed: < 0.00115 m' in the wording of rpud.fields, each limit to 4 significant digits
+    rounded toward the allowed side (down for lt/le, up for gt/ge): what it quotes passes."""
+    return ("allowed: " + allowed_range({k: _quote(v, k in ("lt", "le")) for k, v in bound.items()})
+            + f" {unit}").rstrip()
+
+
+def _quote(v: float, down: bool) -> float:
+    q = 10.0 ** (math.floor(math.log10(abs(v))) - 3)
+    k = (math.floor if down else math.ceil)(v / q * (1.0 + (1e-12 if down else -1e-12)))
+    return float(f"{k * q:.4g}")
 
 
 def _geometry(auger, z_bottom: float) -> AugerGeometry:
@@ -68,13 +85,13 @@ def _transport_geometry(params) -> None:
     if sec.fidelity == "spheres" and not sec.d_max < gap:
         raise ValueError(f"transport.d_max = {sec.d_max} m: no such chip fits between the shaft "
                          f"and the borehole wall (radial gap borehole_diameter/2 - "
-                         f"shaft_diameter/2 = {gap:.4g} m); allowed: < {gap:.4g} m")
+                         f"shaft_diameter/2 = {gap:.4g} m); {_allowed('m', lt=gap)}")
     if sec.d_max > flight or not sec.d_max < 2.0 * gap:
         lim = min(flight, 2.0 * gap)
         raise ValueError(f"transport.d_max = {sec.d_max} m: larger than the flute resolves (one "
                          f"flight contact per sphere: 2 min((R_s^2 + b^2)/b, (pitch - "
                          f"flight_thickness)/2) = {flight:.4g} m; twice the radial gap "
-                         f"{2.0 * gap:.4g} m); allowed: < {lim:.4g} m")
+                         f"{2.0 * gap:.4g} m); {_allowed('m', lt=lim)}")
     z_exit = sec.exit_height if sec.exit_height > 0 else z_b + geom.flute_length
     if not sec.h_bed < z_exit:
         if sec.exit_height > 0:
@@ -85,8 +102,8 @@ def _transport_geometry(params) -> None:
             where = (f"clearance {z_b - amplitude:.4g} m + tool amplitude {amplitude:.4g} m"
                      f"{coupled} + auger.flute_length {geom.flute_length:.4g} m")
         raise ValueError(f"transport.h_bed = {sec.h_bed} m: the bed stands above the flute, "
-                         f"whose top (where chips count as discharged) is at {where}; allowed: "
-                         f"< {z_exit:.4g} m")
+                         f"whose top (where chips count as discharged) is at {where}; "
+                         + _allowed("m", lt=z_exit))
 
 
 def _dt_scene(params):
@@ -130,4 +147,4 @@ def _time_step(params) -> None:
         raise ValueError(f"{key} = {frac}: dt = {frac} T_R = {frac * t_r:.4g} s exceeds the "
                          f"stable limit {lim['limit_dt_s']:.4g} s = min(Rayleigh "
                          f"{lim['rayleigh_dt_s']:.4g} s, Hertz t_c/n {lim['hertz_dt_s']:.4g} s)"
-                         f"; allowed: <= {allowed:.4g} (or unsafe_dt = true)")
+                         f"; {_allowed(le=allowed)} (or unsafe_dt = true)")

@@ -16,6 +16,9 @@ lasts longer), and the run checks the coupled limit again.
 from __future__ import annotations
 
 import dataclasses
+import math
+
+from rpud.fields import allowed_range
 
 from .penalty import dt_limit
 from .stage import build_model
@@ -31,5 +34,8 @@ def preflight(params) -> None:
     lim, why = dt_limit(params, mdl)
     dt = params.penalty.dt
     if dt > lim:
+        # quoted to 4 digits rounded down: the value it prints as allowed passes
+        q = 10.0 ** (math.floor(math.log10(lim)) - 3)
+        quoted = float(f"{math.floor(lim / q) * q:.4g}")
         raise ValueError(f"penalty.dt = {dt:g} s: above the contact limit {lim:.4g} s ({why}); "
-                         f"allowed: <= {lim:.4g} s")
+                         f"allowed: {allowed_range({'le': quoted})} s")

@@ -68,7 +68,7 @@ CASES = {
     "penalty_dt": ("impact.penalty.dt", "1e-7", "impact",
                    ["impact.penalty.dt = 1e-07 s", "contact", "allowed: <= "]),
     "dt_fraction": ("chips.dt_fraction", "0.3", "chips",
-                    ["chips.dt_fraction = 0.3", "Rayleigh", "Hertz", "allowed: <= 0.222"]),
+                    ["chips.dt_fraction = 0.3", "Rayleigh", "Hertz", "allowed: <= 0.2223"]),
 }
 EXTRA = {"penalty_dt": ['impact.method="penalty"']}
 
@@ -105,17 +105,18 @@ def test_bad_input_is_one_error_before_any_stage(tmp_path, capsys, nothing_runs,
 
 @pytest.mark.parametrize("name", CASES)
 def test_the_quoted_limit_is_the_boundary(name):
-    """Just inside the quoted limit passes, just outside is refused: the message's range is the
-    check itself, not a rounded neighbour of it (1e-3 relative: the message prints 4 digits)."""
+    """The quoted limit passes (it is rounded to 4 digits toward the allowed side, so a user who
+    types it is not refused) and 2e-3 beyond it is refused (the rounding moves it by < 1e-3):
+    the message's range is the check itself, not a neighbour of it."""
     config, stages = _config(*_sets(name))
     with pytest.raises(ConfigError) as err:
         preflight(config, stages)
     op, lim = _allowed(str(err.value))
-    inside, outside = (lim * (1 - 1e-3), lim * (1 + 1e-3)) if op in ("<", "<=") else \
-        (lim * (1 + 1e-3), lim * (1 - 1e-3))
+    sign = 1.0 if op in ("<", "<=") else -1.0
+    inside = lim if op in ("<=", ">=") else lim * (1 - sign * 1e-9)
     preflight(*_config(*_sets(name, repr(inside))))
     with pytest.raises(ConfigError):
-        preflight(*_config(*_sets(name, repr(outside))))
+        preflight(*_config(*_sets(name, repr(lim * (1 + sign * 2e-3)))))
 
 
 def test_penalty_limit_is_where_the_stage_itself_refuses():
