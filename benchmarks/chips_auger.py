@@ -15,6 +15,7 @@ import numpy as np
 import numba
 
 from chips import auger as A
+from chips.kernels import auger as KA
 
 # the timing loops are compiled here without the disk cache: numba's cache does not notice a
 # change in chips/auger.py when the caller's own file is unchanged (stale machine code)
@@ -25,7 +26,7 @@ njit = numba.njit(fastmath=True)
 def _contacts_loop(P, rad, g, out):
     n_tot = 0
     for i in range(P.shape[0]):
-        n_tot += A.auger_contacts(P[i, 0], P[i, 1], P[i, 2], rad[i], g, out)
+        n_tot += KA.auger_contacts(P[i, 0], P[i, 1], P[i, 2], rad[i], g, out)
     return n_tot
 
 
@@ -33,7 +34,7 @@ def _contacts_loop(P, rad, g, out):
 def _distance_loop(P, g):
     s = 0.0
     for i in range(P.shape[0]):
-        s += A.auger_distance(P[i, 0], P[i, 1], P[i, 2], g)[0]
+        s += KA.auger_distance(P[i, 0], P[i, 1], P[i, 2], g)[0]
     return s
 
 
@@ -41,7 +42,7 @@ def _distance_loop(P, g):
 def _sd(P, g):
     d = np.empty(P.shape[0])
     for i in range(P.shape[0]):
-        d[i] = A.auger_distance(P[i, 0], P[i, 1], P[i, 2], g)[0]
+        d[i] = KA.auger_distance(P[i, 0], P[i, 1], P[i, 2], g)[0]
     return d
 
 
@@ -77,7 +78,7 @@ def main(n=200_000):
     geom = A.AugerGeometry()
     g = A.pack_auger(geom)
     P, rad, d = points(geom, n)
-    out = np.zeros((A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+    out = np.zeros((KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
     touch = d < rad
     cases = {"flute annulus (all)": (P, rad), "touching only": (P[touch], rad[touch]),
              "not touching": (P[~touch], rad[~touch])}

@@ -4,13 +4,13 @@ The spheres of the clumps are the engine's particles for contact detection and f
 list, walls, the auger - unchanged kernels); the bodies are integrated as rigid bodies:
 
     1. kick    v_b += dt/2 (F_b / M_b + g),  L_b += dt/2 T_b       (world frame)
-    2. drift   x_b += dt v_b;  q_b, L_b by the NO_SQUISH splitting (`chips.rigid.rotate_bodies`,
+    2. drift   x_b += dt v_b;  q_b, L_b by the NO_SQUISH splitting (`kernels.rigid.rotate_bodies`,
                Dullweber, Leimkuhler & McLachlan 1997; Miller et al. 2002)
     3. spheres x_s = x_b + R(q_b) d_s, v_s = v_b + w_b x R(q_b) d_s, w_s = w_b
-               (`rigid.sphere_positions` / `sphere_velocities`); neighbour rebuild when a
+               (`kernels.rigid.sphere_positions` / `sphere_velocities`); neighbour rebuild when a
                sphere moved more than skin/2
     4. forces  on the spheres (engine kernels), gathered onto the bodies:
-               F_b = sum f_s, T_b = sum (t_s + R d_s x f_s) (`rigid.gather_wrench`)
+               F_b = sum f_s, T_b = sum (t_s + R d_s x f_s) (`kernels.rigid.gather_wrench`)
     5. kick    as 1, with the new wrench
 
 Mass and principal inertia of a body come from the union volume of its spheres
@@ -31,56 +31,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import rigid as RG
-from ._jit import njit
 from .engine import Simulation
-
-
-@njit
-def _kick(vel, lw, force, torque, inv_mass, g0, g1, g2, h, frozen):
-    for b in range(vel.shape[0]):
-        if frozen[b]:
-            continue
-        vel[b, 0] += h * (force[b, 0] * inv_mass[b] + g0)
-        vel[b, 1] += h * (force[b, 1] * inv_mass[b] + g1)
-        vel[b, 2] += h * (force[b, 2] * inv_mass[b] + g2)
-        lw[b, 0] += h * torque[b, 0]
-        lw[b, 1] += h * torque[b, 1]
-        lw[b, 2] += h * torque[b, 2]
-
-
-@njit
-def _drift(com, vel, dt, frozen):
-    for b in range(com.shape[0]):
-        if frozen[b]:
-            continue
-        com[b, 0] += dt * vel[b, 0]
-        com[b, 1] += dt * vel[b, 1]
-        com[b, 2] += dt * vel[b, 2]
-
-
-@njit
-def _max_disp2(x, x0):
-    best = 0.0
-    for i in range(x.shape[0]):
-        d = (x[i, 0] - x0[i, 0]) ** 2 + (x[i, 1] - x0[i, 1]) ** 2 + (x[i, 2] - x0[i, 2]) ** 2
-        if d > best:
-            best = d
-    return best
-
-
-@njit
-def _keep_inter_body(rowptr, nbr, own, keep):
-    """keep[k] = partner of entry k belongs to another body; returns the kept count per row."""
-    n = rowptr.shape[0] - 1
-    counts = np.zeros(n, dtype=np.int64)
-    for i in range(n):
-        for k in range(rowptr[i], rowptr[i + 1]):
-            ok = own[i] != own[nbr[k]]
-            keep[k] = ok
-            if ok:
-                counts[i] += 1
-    return counts
+from .kernels import integrate as ki
+from .kernels import neighbours as kn
+from .kernels import rigid as RG
 
 
 class ClumpSimulation(Simulation):
@@ -140,7 +94,7 @@ class ClumpSimulation(Simulation):
         super().rebuild(carry_history)
         own = self.owner_id[self.ids]
         keep = np.empty(self.nbr.size, dtype=np.bool_)
-        counts = _keep_inter_body(self.rowptr, self.nbr, own, keep)
+        counts = kn.keep_inter_body(self.rowptr, self.nbr, own, keep)
         rowptr = np.zeros(self.n + 1, dtype=np.int64)
         np.cumsum(counts, out=rowptr[1:])
         self.rowptr = rowptr
@@ -165,22 +119,22 @@ class ClumpSimulation(Simulation):
     def _step(self, fused_first: bool, sync: bool):
         g = self.gravity
         h = 0.5 * self.dt
-        _kick(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
+        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
               self.frozen)
-        _drift(self.com, self.vel, self.dt, self.frozen)
+        RG.drift_bodies(self.com, self.vel, self.dt, self.frozen)
         keep = self.lw[self.frozen].copy() if self.frozen.any() else None
         RG.rotate_bodies(self.quat, self.lw, self.binertia, self.dt)
         if keep is not None:
             self.lw[self.frozen] = keep
         self._spheres()
-        if _max_disp2(self.x, self.x0) > 0.25 * self.skin * self.skin:
+        if ki.max_displacement2(self.x, self.x0) > 0.25 * self.skin * self.skin:
             self.rebuild()
         self.time += self.dt
         for aug in self.augers:
             aug.advance(self.time)
         self.compute_forces()
         self._gather()
-        _kick(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
+        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
               self.frozen)
         RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
         RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,

@@ -8,7 +8,7 @@ different packing and nothing else changed):
    44:3888): chip diameters are drawn from the PSD (`chips.psd.sample_diameters`, by number),
    sorted large to small, and each chip is tried at uniformly random positions of the annulus
    R_s + r <= rho <= R_h - r, r <= z <= h_fill - r between the shaft and the borehole wall,
-   rejected if it overlaps the auger at rest (`chips.auger.auger_distance` >= r), the hole
+   rejected if it overlaps the auger at rest (`chips.kernels.auger.auger_distance` >= r), the hole
    bottom or a chip already placed. A chip that finds no room in `max_tries` tries is dropped
    (RSA jams near a solid fraction of 0.3-0.38). The insertion column h_fill is taller than the
    bed (default 2 h_bed) so that the settled bed overfills h_bed.
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import auger as A
+from .kernels import auger as KA
 from . import psd as P
 
 
@@ -73,7 +73,7 @@ def insert_spheres(diameters, g, r_hole: float, h_fill: float, rng: np.random.Ge
     repose scene's half and quarter heaps)."""
     d = np.asarray(diameters, dtype=float)
     n = d.size
-    rs = 0.0 if g is None else g[A.G_RS]
+    rs = 0.0 if g is None else g[KA.G_RS]
     if not (r_hole > rs):
         raise ValueError(f"borehole radius = {r_hole} m: allowed: > shaft radius {rs} m")
     if not (h_fill > 0):
@@ -121,8 +121,8 @@ def insert_spheres(diameters, g, r_hole: float, h_fill: float, rng: np.random.Ge
                 ok = np.ones(cb.shape[0], dtype=bool)
             for j in np.flatnonzero(ok):
                 if g is not None:
-                    xt, yt, zt = A.world_to_tool(cb[j, 0], cb[j, 1], cb[j, 2], phi, ztool)
-                    if A.auger_distance(xt, yt, zt, g)[0] < ri * (1 + gap):
+                    xt, yt, zt = KA.world_to_tool(cb[j, 0], cb[j, 1], cb[j, 2], phi, ztool)
+                    if KA.auger_distance(xt, yt, zt, g)[0] < ri * (1 + gap):
                         continue
                 x[k] = cb[j]
                 placed[k] = True

@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import auger as A
+from .kernels import auger as KA
 from .kernels import auger_walls as ka
 from .kernels.contact import N_HIST
 
@@ -19,7 +20,7 @@ class AugerWall:
         self.material = int(material)
         self.cand = np.zeros(0, dtype=np.int64)
         self.ahist = np.zeros((0, N_HIST))
-        self.scratch = np.zeros((0, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        self.scratch = np.zeros((0, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
         if motion.t_s is not None:
             zmin = float(np.min(motion.z_m))
         else:
@@ -36,7 +37,7 @@ class AugerWall:
 
     def rebuild(self, sim, perm):
         flags = np.zeros(sim.n, dtype=np.int8)
-        ka.auger_candidates(sim.x, sim.r, sim.skin, self.g[A.G_RO], self.zlow, flags)
+        ka.auger_candidates(sim.x, sim.r, sim.skin, self.g[KA.G_RO], self.zlow, flags)
         cand = np.flatnonzero(flags).astype(np.int64)
         ahist = np.zeros((cand.size * ka.N_COMP, N_HIST))
         if self.cand.size and perm is not None:
@@ -44,7 +45,7 @@ class AugerWall:
             old_slot[self.cand] = np.arange(self.cand.size)
             ka.remap_auger_history(cand, ahist, old_slot, perm.astype(np.int64), self.ahist)
         self.cand, self.ahist = cand, ahist
-        self.scratch = np.zeros((cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        self.scratch = np.zeros((cand.size, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
 
     def add_forces(self, sim):
         if self.cand.size == 0:

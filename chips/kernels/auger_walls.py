@@ -1,4 +1,5 @@
-"""Contacts of spheres with the moving analytic auger (chips/auger.py, engineer C2's geometry).
+"""Contacts of spheres with the moving analytic auger (`chips.kernels.auger`), and the load of
+the chips on the tool (`gather_tool_load`).
 
 Each step the tool has turned by phi(t) about the world z axis and moved by z_tool(t); a world
 centre p maps to the tool frame by rotating by -phi and subtracting z_tool, `auger_contacts`
@@ -10,13 +11,17 @@ rolling model. The contact law is `contact.sphere_contact` with the wall's mater
 Candidates: the spheres within R_o + r + skin of the axis and above the lowest reach of the tip
 over the whole axial motion (rotation-invariant bounds, so the list stays valid while no sphere
 has moved skin/2). History: 3 slots (one per component) per candidate.
+
+Tool load: the auger's forces on the candidates are first written to separate arrays, then
+`gather_tool_load` adds them to the engine's forces and sums the axial moment and force of the
+chips on the tool (the measured wall of the transport scene).
 """
 from __future__ import annotations
 
 import numpy as np
 
 from .._jit import njit, pjit, prange
-from .. import auger as A
+from . import auger as A
 from .contact import N_HIST, clear_history, sphere_contact
 
 N_COMP = 3
@@ -89,3 +94,23 @@ def remap_auger_history(cand, ahist, old_slot_of, perm, old_ahist):
         for comp in range(N_COMP):
             for c in range(N_HIST):
                 ahist[q * N_COMP + comp, c] = old_ahist[o * N_COMP + comp, c] if o >= 0 else 0.0
+
+
+@njit
+def gather_tool_load(cand, x, fa, ta, f, t, acc):
+    """Add the auger's forces fa/ta on the candidates to f/t, zero fa/ta there, and
+    accumulate acc[0] += sum (x_i x F_i)_z + T_i,z and acc[1] += sum F_i,z (on the chips)."""
+    mz = 0.0
+    fz = 0.0
+    for q in range(cand.shape[0]):
+        i = cand[q]
+        mz += x[i, 0] * fa[i, 1] - x[i, 1] * fa[i, 0] + ta[i, 2]
+        fz += fa[i, 2]
+        for c in range(3):
+            f[i, c] += fa[i, c]
+            t[i, c] += ta[i, c]
+            fa[i, c] = 0.0
+            ta[i, c] = 0.0
+    acc[0] += mz
+    acc[1] += fz
+    acc[2] += 1.0

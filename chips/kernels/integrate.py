@@ -125,3 +125,14 @@ def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_d
                 best = dd
         part[c] = best
     out_max_disp2[0] = part.max()
+
+
+@njit
+def max_displacement2(x, x0):
+    """max_i |x_i - x0_i|^2 (serial; the clump engine's rebuild criterion)."""
+    best = 0.0
+    for i in range(x.shape[0]):
+        d = (x[i, 0] - x0[i, 0]) ** 2 + (x[i, 1] - x0[i, 1]) ** 2 + (x[i, 2] - x0[i, 2]) ** 2
+        if d > best:
+            best = d
+    return best

@@ -173,3 +173,17 @@ def pairs_missing(x, r, rowptr, nbr, rowptr_ref, nbr_ref, half):
             if not ok:
                 missing += 1
     return missing
+
+
+@njit
+def keep_inter_body(rowptr, nbr, own, keep):
+    """keep[k] = partner of entry k belongs to another body; returns the kept count per row."""
+    n = rowptr.shape[0] - 1
+    counts = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            ok = own[i] != own[nbr[k]]
+            keep[k] = ok
+            if ok:
+                counts[i] += 1
+    return counts

@@ -61,8 +61,8 @@ from .. import auger as A
 from .. import metrics as M
 from .. import packing as PK
 from .. import psd as P
-from .._jit import njit
 from ..engine import Simulation, Watchdog
+from ..kernels import auger as KA
 from ..kernels import auger_walls as ka
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import pair_table
@@ -276,26 +276,6 @@ def z_tool_min(motion, t_end: float = 0.0) -> float:
 
 
 # ------------------------------------------------------------------------ tool load + sink
-@njit
-def gather_tool_load(cand, x, fa, ta, f, t, acc):
-    """Add the auger's forces fa/ta on the candidates to f/t, zero fa/ta there, and
-    accumulate acc[0] += sum (x_i x F_i)_z + T_i,z and acc[1] += sum F_i,z (on the chips)."""
-    mz = 0.0
-    fz = 0.0
-    for q in range(cand.shape[0]):
-        i = cand[q]
-        mz += x[i, 0] * fa[i, 1] - x[i, 1] * fa[i, 0] + ta[i, 2]
-        fz += fa[i, 2]
-        for c in range(3):
-            f[i, c] += fa[i, c]
-            t[i, c] += ta[i, c]
-            fa[i, c] = 0.0
-            ta[i, c] = 0.0
-    acc[0] += mz
-    acc[1] += fz
-    acc[2] += 1.0
-
-
 class MeasuredAugerWall(AugerWall):
     """AugerWall that also measures the load of the chips on the tool (module docstring)."""
 
@@ -316,7 +296,7 @@ class MeasuredAugerWall(AugerWall):
         aug = cls(geom, motion, material)
         aug.cand = arr["aug_cand"].astype(np.int64)
         aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
-        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        aug.scratch = np.zeros((aug.cand.size, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
         aug.acc = arr["aug_acc"].astype(np.float64)
         aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
         aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
@@ -332,7 +312,7 @@ class MeasuredAugerWall(AugerWall):
         ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
                         self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
                         self.material, sim.ptab, sim._rolling_code, sim.dt, self.fa, self.ta)
-        gather_tool_load(self.cand, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
+        ka.gather_tool_load(self.cand, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
 
     def take_mean(self):
         """(M_z, F_z) on the TOOL averaged since the last call (module docstring)."""
@@ -807,8 +787,8 @@ def blow_up_context(exc, sim, world, wmotion, live):
     x = sim.x[k]
     rho = math.hypot(x[0], x[1])
     aug = sim.augers[0]
-    xt = A.world_to_tool(x[0], x[1], x[2], aug.phi, aug.ztool)
-    d_tool = A.auger_distance(xt[0], xt[1], xt[2], aug.g)[0] - sim.r[k]
+    xt = KA.world_to_tool(x[0], x[1], x[2], aug.phi, aug.ztool)
+    d_tool = KA.auger_distance(xt[0], xt[1], xt[2], aug.g)[0] - sim.r[k]
     msg = (f"{exc.reason}; fastest chip sphere {int(sim.ids[k])} (radius {sim.r[k]:.3g} m) at "
            f"{s:.3g} m/s, {rho:.3g} m from the axis, z = {x[2]:.3g} m, gap to the borehole "
            f"wall {world.r_hole - rho - sim.r[k]:.3g} m, to the tool {d_tool:.3g} m (negative: "

@@ -2,7 +2,7 @@
 
 Each chip is three touching equal spheres (`chips.bonds.bonded_agglomerate`: volume exactly
 pi d^3/6 for the chip's PSD diameter d) held by Potyondy-Cundall parallel bonds (C3's kernel
-`chips.bonds.bond_forces`: incremental normal/shear forces and twisting/bending moments,
+`chips.kernels.bonds.bond_forces`: incremental normal/shear forces and twisting/bending moments,
 breakage at the critical normal or shear stress, a broken bond never re-forms). The spheres are
 ordinary engine particles (each integrated on its own; the Hertz contact of a bonded pair acts
 in parallel with the bond and starts unloaded because the spheres touch). The bond forces enter
@@ -25,7 +25,8 @@ import numpy as np
 from .. import auger as A
 from .. import bonds as B
 from .. import packing as PK
-from .. import rigid as RG
+from ..kernels import bonds as KB
+from ..kernels import rigid as RG
 
 
 class BondHook:
@@ -50,7 +51,7 @@ class BondHook:
 
     def add_forces(self, sim):
         if self.bi.size:
-            B.bond_forces(sim.x, sim.v, sim.w, sim.r, self.bi, self.bj, self.tab, self.state,
+            KB.bond_forces(sim.x, sim.v, sim.w, sim.r, self.bi, self.bj, self.tab, self.state,
                           self.broken, sim.dt, sim.f, sim.t)
 
     def break_spheres(self, ids):

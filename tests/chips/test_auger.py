@@ -28,6 +28,8 @@ import pytest
 from scipy.spatial import cKDTree
 
 from chips import auger as A
+from chips.kernels import auger as KA
+from chips.kernels.helicoid import TOL_U
 
 REF = A.AugerGeometry()
 ALT = A.AugerGeometry(shaft_diameter=1.4e-3, outer_diameter=3.0e-3, flight_thickness=0.6e-3,
@@ -65,25 +67,25 @@ def patch_samples(geom):
     rho, phi = np.linspace(rs, ro, nr), np.linspace(0.0, Phi, nph)
     R, P = np.meshgrid(rho, phi, indexing="ij")
     delta = 0.5 * ((ro - rs) / (nr - 1) + Phi / (nph - 1) * sq)
-    out[A.FEATURE_LOWER] = (xyz(R, P, zb + b * P), delta)
-    out[A.FEATURE_UPPER] = (xyz(R, P, zb + t + b * P), delta)
+    out[KA.FEATURE_LOWER] = (xyz(R, P, zb + b * P), delta)
+    out[KA.FEATURE_UPPER] = (xyz(R, P, zb + t + b * P), delta)
     # rim band: (phi, l), X = (ro cos, ro sin, zb + b phi + l)
     nl = _n(t)
     P2, L2 = np.meshgrid(phi, np.linspace(0.0, t, nl), indexing="ij")
-    out[A.FEATURE_RIM] = (xyz(np.full_like(P2, ro), P2, zb + b * P2 + L2),
+    out[KA.FEATURE_RIM] = (xyz(np.full_like(P2, ro), P2, zb + b * P2 + L2),
                           0.5 * (Phi / (nph - 1) * sq + t / (nl - 1)))
     # end caps: flat rectangles (s, z)
     caps = []
     for phc in (0.0, Phi):
         S, Z = np.meshgrid(rho, np.linspace(0.0, t, nl), indexing="ij")
         caps.append(xyz(S, np.full_like(S, phc), zb + b * phc + Z))
-    out[A.FEATURE_CAPS] = (np.concatenate(caps), 0.5 * ((ro - rs) / (nr - 1) + t / (nl - 1)))
+    out[KA.FEATURE_CAPS] = (np.concatenate(caps), 0.5 * ((ro - rs) / (nr - 1) + t / (nl - 1)))
     # shaft r = rs, z in [zb, zb + L_f + 1.5 mm] (test points stay below zb + L_f + 1 mm)
     zs_top = zb + geom.flute_length + 1.5e-3
     nth, nz = _n(2 * math.pi * rs), _n(zs_top - zb)
     Th, Z = np.meshgrid(np.linspace(0, 2 * math.pi, nth), np.linspace(zb, zs_top, nz),
                         indexing="ij")
-    out[A.FEATURE_SHAFT] = (xyz(np.full_like(Th, rs), Th, Z),
+    out[KA.FEATURE_SHAFT] = (xyz(np.full_like(Th, rs), Th, Z),
                             0.5 * (2 * math.pi * rs / (nth - 1) + (zs_top - zb) / (nz - 1)))
     # tip: top disc (rho, theta) and cone side (s, theta)
     nth = _n(2 * math.pi * ro)
@@ -98,7 +100,7 @@ def patch_samples(geom):
         S, Tq = np.meshgrid(np.linspace(0.0, 1.0, ns), th, indexing="ij")
         pts.append(xyz(ro * S, Tq, zb - lt * (1 - S)))
         d_tip = max(d_tip, 0.5 * (slant / (ns - 1) + 2 * math.pi * ro / (nth - 1)))
-    out[A.FEATURE_TIP] = (np.concatenate(pts), d_tip)
+    out[KA.FEATURE_TIP] = (np.concatenate(pts), d_tip)
     return out
 
 
@@ -191,17 +193,17 @@ def on_feature_residual(geom, feature, c):
         ph = th + 2 * math.pi * k
         return np.abs(z - z0 - b * ph), ph
 
-    if feature in (A.FEATURE_UPPER, A.FEATURE_LOWER):
-        res, ph = helix(zb + (t if feature == A.FEATURE_UPPER else 0.0))
+    if feature in (KA.FEATURE_UPPER, KA.FEATURE_LOWER):
+        res, ph = helix(zb + (t if feature == KA.FEATURE_UPPER else 0.0))
         ok = (r >= rs - tol) & (r <= ro + tol) & (ph >= -1e-9) & (ph <= Phi + 1e-9)
         return np.where(ok, res, np.inf)
-    if feature == A.FEATURE_RIM:
+    if feature == KA.FEATURE_RIM:
         k = np.floor((z - zb - b * th + 1e-12) / (2 * math.pi * b))
         ph = th + 2 * math.pi * k
         w = z - zb - b * ph
         ok = (ph >= -1e-9) & (ph <= Phi + 1e-9) & (w >= -tol) & (w <= t + tol)
         return np.where(ok, np.abs(r - ro), np.inf)
-    if feature == A.FEATURE_CAPS:
+    if feature == KA.FEATURE_CAPS:
         res = np.full(len(c), np.inf)
         for phc in (0.0, Phi):
             q = np.abs(-x * math.sin(phc) + y * math.cos(phc))
@@ -210,7 +212,7 @@ def on_feature_residual(geom, feature, c):
             ok = (s >= rs - tol) & (s <= ro + tol) & (z >= zc - tol) & (z <= zc + t + tol)
             res = np.minimum(res, np.where(ok, q, np.inf))
         return res
-    if feature == A.FEATURE_SHAFT:
+    if feature == KA.FEATURE_SHAFT:
         return np.where(z >= zb - tol, np.abs(r - rs), np.inf)
     # tip
     top = np.where(r <= ro + tol, np.abs(z - zb), np.inf)
@@ -223,13 +225,13 @@ def on_feature_residual(geom, feature, c):
 
 def closest(geom, p, feature):
     g = A.pack_auger(geom)
-    res = np.array([A.closest_on_feature(x, y, z, g, feature) for x, y, z in p])
+    res = np.array([KA.closest_on_feature(x, y, z, g, feature) for x, y, z in p])
     return res[:, 0], res[:, 1:]
 
 
 # ------------------------------------------------------------------ tests: closest points
-FEATURES = [A.FEATURE_SHAFT, A.FEATURE_UPPER, A.FEATURE_LOWER, A.FEATURE_RIM, A.FEATURE_CAPS,
-            A.FEATURE_TIP]
+FEATURES = [KA.FEATURE_SHAFT, KA.FEATURE_UPPER, KA.FEATURE_LOWER, KA.FEATURE_RIM, KA.FEATURE_CAPS,
+            KA.FEATURE_TIP]
 
 
 @pytest.mark.parametrize("name", list(GEOMS))
@@ -255,7 +257,7 @@ def test_face_stationarity(name):
     geom = GEOMS[name]
     b, hnd = geom.lead_per_radian, geom.handedness
     p = sample_points(geom, n=300, seed=7)
-    for feature in (A.FEATURE_UPPER, A.FEATURE_LOWER):
+    for feature in (KA.FEATURE_UPPER, KA.FEATURE_LOWER):
         d, c = closest(geom, p, feature)
         rho = np.hypot(c[:, 0], c[:, 1])
         ph = np.arctan2(hnd * c[:, 1], c[:, 0])
@@ -267,7 +269,7 @@ def test_face_stationarity(name):
         v = p - c
         # cap edges are not interior: drop points whose phi sits at an end
         Phi = (geom.flute_length - geom.flight_thickness) / b
-        z0 = geom.z_bottom + (geom.flight_thickness if feature == A.FEATURE_UPPER else 0.0)
+        z0 = geom.z_bottom + (geom.flight_thickness if feature == KA.FEATURE_UPPER else 0.0)
         phu = (c[:, 2] - z0) / b
         interior &= (phu > 1e-9) & (phu < Phi - 1e-9)
         assert interior.sum() > 100
@@ -276,7 +278,7 @@ def test_face_stationarity(name):
         # a quadratically converging step is far smaller; the bound covers double roots)
         assert np.max(np.abs((v * Xr).sum(1))[interior]) < 1e-15
         res_phi = np.abs((v * Xp).sum(1))[interior] / np.hypot(rho, b)[interior]
-        assert np.max(res_phi) < 2 * A.TOL_U * math.hypot(geom.outer_radius, b)
+        assert np.max(res_phi) < 2 * TOL_U * math.hypot(geom.outer_radius, b)
         assert np.median(res_phi) < 1e-18  # typical: converged to round-off
 
 
@@ -293,7 +295,7 @@ def test_signed_distance(name):
     for tree, dl in tr.values():
         d_s = np.minimum(d_s, tree.query(p)[0])
         delta = max(delta, dl)
-    res = np.array([A.auger_distance(x, y, z, g) for x, y, z in p])
+    res = np.array([KA.auger_distance(x, y, z, g) for x, y, z in p])
     d, n = res[:, 0], res[:, 1:]
     ins = inside_solid(geom, p)
     on = np.abs(d) < 1e-12
@@ -304,7 +306,7 @@ def test_signed_distance(name):
     assert np.all(d_s[out] - d[out] <= delta + 1e-12)
     # the normal points from the surface toward the point: P - d n lies on the surface
     foot = p[out] - d[out, None] * n[out]
-    dfoot = np.array([A.auger_distance(x, y, z, g)[0] for x, y, z in foot])
+    dfoot = np.array([KA.auger_distance(x, y, z, g)[0] for x, y, z in foot])
     assert np.max(np.abs(dfoot)) < 1e-12
 
 
@@ -320,8 +322,8 @@ def test_contacts(name):
     p = p[~inside_solid(geom, p)]
     rad = rng.uniform(0.05e-3, 0.6e-3, len(p))
     tr = trees(name)
-    comp = {0: [A.FEATURE_SHAFT], 1: [A.FEATURE_UPPER, A.FEATURE_LOWER, A.FEATURE_RIM,
-                                      A.FEATURE_CAPS], 2: [A.FEATURE_TIP]}
+    comp = {0: [KA.FEATURE_SHAFT], 1: [KA.FEATURE_UPPER, KA.FEATURE_LOWER, KA.FEATURE_RIM,
+                                      KA.FEATURE_CAPS], 2: [KA.FEATURE_TIP]}
     d_comp = {}
     for k, feats in comp.items():
         dk = np.full(len(p), np.inf)
@@ -333,14 +335,14 @@ def test_contacts(name):
         d_comp[k] = (dk, delta)
     # the shaft component is its lateral surface above z_b only (the tip covers its bottom)
     d_comp[0][0][p[:, 2] < geom.z_bottom] = np.inf
-    out = np.zeros((A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+    out = np.zeros((KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
     n_rows = {0: 0, 1: 0, 2: 0}
     for i, (x, y, z) in enumerate(p):
-        n = A.auger_contacts(x, y, z, rad[i], g, out)
+        n = KA.auger_contacts(x, y, z, rad[i], g, out)
         seen = set()
         for row in out[:n]:
             delta_c, nv, c, sid = row[0], row[1:4], row[4:7], int(row[7])
-            k = 0 if sid == A.SURF_SHAFT else (2 if sid == A.SURF_TIP else 1)
+            k = 0 if sid == KA.SURF_SHAFT else (2 if sid == KA.SURF_TIP else 1)
             assert k not in seen
             seen.add(k)
             n_rows[k] += 1
@@ -367,7 +369,7 @@ def test_corner_sphere_gets_two_rows_and_edge_sphere_one():
     edge touches the flight once (no double count), labelled rim."""
     g = A.pack_auger(REF)
     b, rs, ro, t = REF.lead_per_radian, REF.shaft_radius, REF.outer_radius, REF.flight_thickness
-    out = np.zeros((A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+    out = np.zeros((KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
     ph = 5.0
     R = 0.2e-3
     # centre on the upper face normal through the point (rs + 0.19 mm, ph), 0.19 mm off
@@ -375,17 +377,17 @@ def test_corner_sphere_gets_two_rows_and_edge_sphere_one():
     nrm = np.array([b * math.sin(ph), -b * math.cos(ph), rho]) / math.hypot(rho, b)
     c0 = np.array([rho * math.cos(ph), rho * math.sin(ph), t + b * ph])
     P = c0 + 0.19e-3 * nrm
-    n = A.auger_contacts(*P, R, g, out)
-    assert n == 2 and sorted(out[:n, 7]) == [A.SURF_SHAFT, A.SURF_UPPER]
-    row = out[list(out[:n, 7]).index(A.SURF_UPPER)]
+    n = KA.auger_contacts(*P, R, g, out)
+    assert n == 2 and sorted(out[:n, 7]) == [KA.SURF_SHAFT, KA.SURF_UPPER]
+    row = out[list(out[:n, 7]).index(KA.SURF_UPPER)]
     assert abs(row[0] - 0.01e-3) < 1e-15 and np.allclose(row[1:4], nrm, atol=1e-12)
     # on the rim edge: centre diagonally outside the upper rim edge
     e = np.array([ro * math.cos(ph), ro * math.sin(ph), t + b * ph])
     er = np.array([math.cos(ph), math.sin(ph), 0.0])
     nu = np.array([b * math.sin(ph), -b * math.cos(ph), ro]) / math.hypot(ro, b)
     dirn = (er + nu) / np.linalg.norm(er + nu)
-    n = A.auger_contacts(*(e + 0.15e-3 * dirn), R, g, out)
-    assert n == 1 and out[0, 7] == A.SURF_RIM
+    n = KA.auger_contacts(*(e + 0.15e-3 * dirn), R, g, out)
+    assert n == 1 and out[0, 7] == KA.SURF_RIM
     assert abs(out[0, 0] - 0.05e-3) < 1e-12 and np.allclose(out[0, 4:7], e, atol=1e-12)
 
 
@@ -397,9 +399,9 @@ def test_sphere_larger_than_flight_thickness_sees_the_near_face_only():
     ph, rho, R = 9.0, 1.1e-3, 0.6e-3
     nrm = np.array([b * math.sin(ph), -b * math.cos(ph), rho]) / math.hypot(rho, b)
     P = np.array([rho * math.cos(ph), rho * math.sin(ph), t + b * ph]) + 0.59e-3 * nrm
-    out = np.zeros((A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
-    n = A.auger_contacts(*P, R, g, out)
-    assert n == 1 and out[0, 7] == A.SURF_UPPER and abs(out[0, 0] - 0.01e-3) < 1e-12
+    out = np.zeros((KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
+    n = KA.auger_contacts(*P, R, g, out)
+    assert n == 1 and out[0, 7] == KA.SURF_UPPER and abs(out[0, 0] - 0.01e-3) < 1e-12
 
 
 # ------------------------------------------------------------------ geometry and kinematics
@@ -411,14 +413,14 @@ def test_pitch_equals_pi_D_tan_alpha_measured_on_the_solid():
         g = A.pack_auger(geom)
         x, y = 1.2e-3 * math.cos(0.7), 1.2e-3 * math.sin(0.7)
         zs = np.linspace(geom.z_bottom, geom.z_bottom + geom.flute_length, 20001)
-        inside = np.array([A.auger_distance(x, y, z, g)[0] < 0 for z in zs])
+        inside = np.array([KA.auger_distance(x, y, z, g)[0] < 0 for z in zs])
         starts = np.nonzero(~inside[:-1] & inside[1:])[0]
         entries = []
         for i in starts:
             lo, hi = zs[i], zs[i + 1]
             for _ in range(60):
                 mid = 0.5 * (lo + hi)
-                if A.auger_distance(x, y, mid, g)[0] < 0:
+                if KA.auger_distance(x, y, mid, g)[0] < 0:
                     hi = mid
                 else:
                     lo = mid
@@ -437,8 +439,8 @@ def test_handedness(hnd):
     b, t, r = geom.lead_per_radian, geom.flight_thickness, 1.0e-3
     for th in (0.5, 2.0, 4.0):
         z = b * th + 0.5 * t  # mid-thickness of a flight rising with +theta
-        d_plus = A.auger_distance(r * math.cos(th), r * math.sin(th), z, g)[0]
-        d_minus = A.auger_distance(r * math.cos(-th), r * math.sin(-th), z, g)[0]
+        d_plus = KA.auger_distance(r * math.cos(th), r * math.sin(th), z, g)[0]
+        d_minus = KA.auger_distance(r * math.cos(-th), r * math.sin(-th), z, g)[0]
         if hnd == 1:
             assert d_plus < 0 < d_minus
         else:
@@ -455,13 +457,13 @@ def test_lifting_sense_raises_the_face(hnd):
     b, t, r = geom.lead_per_radian, geom.flight_thickness, 1.2e-3
     th = 3.0
     P = (r * math.cos(th), hnd * r * math.sin(th), t + b * th + 0.3e-3)
-    d0 = A.auger_distance(*P, g)[0]
+    d0 = KA.auger_distance(*P, g)[0]
     dphi = 1e-6 * geom.lifting_sense
-    d1 = A.auger_distance(*A.world_to_tool(*P, dphi, 0.0), g)[0]
+    d1 = KA.auger_distance(*KA.world_to_tool(*P, dphi, 0.0), g)[0]
     assert d1 < d0
     # a helicoid turned by dphi is the helicoid shifted axially by b dphi: to first order the
     # distance falls by b dphi n_z, n_z = rho_c / sqrt(rho_c^2 + b^2) at the foot point
-    d, nx, ny, nz = A.auger_distance(*P, g)
+    d, nx, ny, nz = KA.auger_distance(*P, g)
     foot = np.array(P) - d * np.array([nx, ny, nz])
     rc = math.hypot(foot[0], foot[1])
     assert abs((d0 - d1) / 1e-6 - b * rc / math.hypot(rc, b)) < 1e-5 * b
@@ -474,20 +476,20 @@ def test_frames_and_wall_velocity():
     for _ in range(20):
         c = rng.normal(size=3) * 1e-3
         phi, zt = rng.uniform(-7, 7), rng.normal() * 1e-3
-        q = A.world_to_tool(*A.tool_to_world(*c, phi, zt), phi, zt)
+        q = KA.world_to_tool(*KA.tool_to_world(*c, phi, zt), phi, zt)
         assert np.allclose(q, c, atol=1e-18)
         om, zd = rng.normal() * 20, rng.normal() * 0.1
         dt = 1e-7
 
         def world(tt):
-            return np.array(A.tool_to_world(*c, phi + om * tt, zt + zd * tt))
+            return np.array(KA.tool_to_world(*c, phi + om * tt, zt + zd * tt))
 
         v_fd = (world(dt) - world(-dt)) / (2 * dt)
         cw = world(0.0)
-        v = np.array(A.wall_velocity(*cw, om, zd))
+        v = np.array(KA.wall_velocity(*cw, om, zd))
         assert np.allclose(v, v_fd, rtol=0, atol=1e-9 * (abs(om) * 1e-3 + abs(zd) + 1e-3))
         assert abs(v[2] - zd) < 1e-15
-        n = np.array(A.tool_to_world_vec(*(c / np.linalg.norm(c)), phi))
+        n = np.array(KA.tool_to_world_vec(*(c / np.linalg.norm(c)), phi))
         assert abs(np.linalg.norm(n) - 1) < 1e-15
 
 
@@ -522,9 +524,9 @@ def test_flight_thicker_than_pitch_message_names_the_pitch():
 
 def test_pack_layout():
     g = A.pack_auger(REF)
-    assert g.dtype == np.float64 and g.shape == (A.AUGER_PACK_SIZE,)
-    assert g[A.G_PITCH] == REF.pitch and g[A.G_B] * 2 * math.pi == pytest.approx(REF.pitch)
-    assert g[A.G_PHI] * g[A.G_B] == pytest.approx(REF.flute_length - REF.flight_thickness)
+    assert g.dtype == np.float64 and g.shape == (KA.AUGER_PACK_SIZE,)
+    assert g[KA.G_PITCH] == REF.pitch and g[KA.G_B] * 2 * math.pi == pytest.approx(REF.pitch)
+    assert g[KA.G_PHI] * g[KA.G_B] == pytest.approx(REF.flute_length - REF.flight_thickness)
     assert REF.max_sphere_radius > 0.6e-3  # the reference chips (<= 0.6 mm radius) qualify
 
 
@@ -537,9 +539,9 @@ def test_surface_mesh(name, tmp_path):
     geom = GEOMS[name]
     g = A.pack_auger(geom)
     pts, tri, sid = A.auger_surface_mesh(geom, n_theta=48, n_r=5, return_ids=True)
-    fmap = {A.SURF_SHAFT: A.FEATURE_SHAFT, A.SURF_UPPER: A.FEATURE_UPPER,
-            A.SURF_LOWER: A.FEATURE_LOWER, A.SURF_RIM: A.FEATURE_RIM, A.SURF_CAP: A.FEATURE_CAPS,
-            A.SURF_TIP: A.FEATURE_TIP}
+    fmap = {KA.SURF_SHAFT: KA.FEATURE_SHAFT, KA.SURF_UPPER: KA.FEATURE_UPPER,
+            KA.SURF_LOWER: KA.FEATURE_LOWER, KA.SURF_RIM: KA.FEATURE_RIM, KA.SURF_CAP: KA.FEATURE_CAPS,
+            KA.SURF_TIP: KA.FEATURE_TIP}
     for s, f in fmap.items():
         v = np.unique(tri[sid == s])
         assert len(v) > 0
@@ -551,8 +553,8 @@ def test_surface_mesh(name, tmp_path):
     nt = nt[keep] / area[keep, None]
     cen = ((a + b + c) / 3)[keep]
     eps = 2e-6
-    dp = np.array([A.auger_distance(*q, g)[0] for q in cen + eps * nt])
-    dm = np.array([A.auger_distance(*q, g)[0] for q in cen - eps * nt])
+    dp = np.array([KA.auger_distance(*q, g)[0] for q in cen + eps * nt])
+    dm = np.array([KA.auger_distance(*q, g)[0] for q in cen - eps * nt])
     assert not np.any((dp < 0) & (dm > 0))  # no inward-facing triangle
     assert np.mean((dp > 0) & (dm < 0)) > 0.6  # most triangles are exposed and face outward
     A.write_auger_vtu(geom, tmp_path / "auger.vtu", n_theta=24, n_r=3)
@@ -568,12 +570,13 @@ def test_runs_without_jit():
     code = (
         "import numpy as np\n"
         "from chips import auger as A\n"
+        "from chips.kernels import auger as KA\n"
         "g = A.pack_auger(A.AugerGeometry())\n"
         "rng = np.random.default_rng(0)\n"
-        "out = np.zeros((A.MAX_AUGER_CONTACTS, 8)); rows = []\n"
+        "out = np.zeros((KA.MAX_AUGER_CONTACTS, 8)); rows = []\n"
         "for i in range(60):\n"
         "    p = rng.uniform([-2e-3, -2e-3, -0.5e-3], [2e-3, 2e-3, 12.5e-3])\n"
-        "    n = A.auger_contacts(p[0], p[1], p[2], 0.6e-3, g, out)\n"
+        "    n = KA.auger_contacts(p[0], p[1], p[2], 0.6e-3, g, out)\n"
         "    rows.append(np.concatenate([[n], out[:n].ravel()]))\n"
         "print(repr(np.concatenate(rows).tolist()))\n")
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
@@ -583,17 +586,17 @@ def test_runs_without_jit():
     nojit = np.array(eval(r.stdout))
     g = A.pack_auger(REF)
     rng = np.random.default_rng(0)
-    out = np.zeros((A.MAX_AUGER_CONTACTS, 8))
+    out = np.zeros((KA.MAX_AUGER_CONTACTS, 8))
     rows = []
     for _ in range(60):
         p = rng.uniform([-2e-3, -2e-3, -0.5e-3], [2e-3, 2e-3, 12.5e-3])
-        n = A.auger_contacts(p[0], p[1], p[2], 0.6e-3, g, out)
+        n = KA.auger_contacts(p[0], p[1], p[2], 0.6e-3, g, out)
         rows.append(np.concatenate([[n], out[:n].ravel()]))
     jit = np.concatenate(rows)
     assert jit.shape == nojit.shape
     # same branch choices: counts and surface ids identical; the converged values differ only
     # by the Newton stopping point (|du| < TOL_U -> ~TOL_U R_o in position; fastmath vs IEEE)
-    tol = 10 * A.TOL_U * REF.outer_radius
+    tol = 10 * TOL_U * REF.outer_radius
     k = 0
     while k < len(jit):
         n = int(jit[k])

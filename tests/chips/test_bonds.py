@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from chips import bonds as B
+from chips.kernels import bonds as KB
 
 R = 0.5e-3
 RHO = 2900.0
@@ -32,7 +33,7 @@ def drive(params, v_j, w_j, dt, n_max):
     for step in range(n_max):
         f = np.zeros((2, 3))
         t = np.zeros((2, 3))
-        nb = B.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, dt, f, t)
+        nb = KB.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, dt, f, t)
         if nb:
             return np.array(hist), step, (x, v, w, radius, bi, bj, tab, state, broken)
         hist.append(state[0].copy())
@@ -50,11 +51,11 @@ def test_tension_breaks_at_sigma_c_pi_rbar2():
     v, dt = 1e-2, 1e-6  # 1e-8 m per step, ~1e4 steps to the breaking strain sigma_c/kn_bar
     hist, step, _ = drive(p, [v, 0, 0], [0, 0, 0], dt, 100000)
     dF = p.normal_stiffness * area * v * dt
-    fn = hist[:, B.S_FN]
+    fn = hist[:, KB.S_FN]
     assert np.allclose(np.diff(fn), dF, rtol=1e-9)                 # linear loading
     assert f_break - dF <= fn[-1] < f_break                        # last intact load
     assert fn[-1] + dF >= f_break                                  # the next one breaks
-    assert np.abs(hist[:, B.S_FS:B.S_FS + 3]).max() < 1e-12 * f_break  # round-off only
+    assert np.abs(hist[:, KB.S_FS:KB.S_FS + 3]).max() < 1e-12 * f_break  # round-off only
 
 
 def test_shear_breaks_at_tau_c_area():
@@ -62,7 +63,7 @@ def test_shear_breaks_at_tau_c_area():
     area = math.pi * (p.scale * R) ** 2
     v, dt = 1e-2, 1e-6
     hist, step, _ = drive(p, [0, v, 0], [0, 0, 0], dt, 100000)
-    fs = np.linalg.norm(hist[:, B.S_FS:B.S_FS + 3], axis=1)
+    fs = np.linalg.norm(hist[:, KB.S_FS:KB.S_FS + 3], axis=1)
     # the sliding sphere also stretches the bond by (2R)(sqrt(1 + (y/2R)^2) - 1): tiny here
     assert fs[-1] == pytest.approx(p.shear_strength * area, rel=2e-3)
 
@@ -80,11 +81,11 @@ def test_moment_breakage(mode):
     hist, step, _ = drive(p, [0, 0, 0], w, 1e-5, 200000)
     last = hist[-1]
     if mode == "twist":
-        assert abs(last[B.S_MT]) == pytest.approx(p.shear_strength * 2 * i_b / rbar, rel=1e-3)
+        assert abs(last[KB.S_MT]) == pytest.approx(p.shear_strength * 2 * i_b / rbar, rel=1e-3)
     else:
-        mb = np.linalg.norm(last[B.S_MB:B.S_MB + 3])
-        fs = np.linalg.norm(last[B.S_FS:B.S_FS + 3])
-        sig, tau = B.bond_stresses(last[B.S_FN], fs, last[B.S_MT], mb, rbar)
+        mb = np.linalg.norm(last[KB.S_MB:KB.S_MB + 3])
+        fs = np.linalg.norm(last[KB.S_FS:KB.S_FS + 3])
+        sig, tau = KB.bond_stresses(last[KB.S_FN], fs, last[KB.S_MT], mb, rbar)
         # whichever criterion failed first, the next increment crosses it
         assert max(sig / p.normal_strength, tau / p.shear_strength) == pytest.approx(1.0, rel=2e-3)
 
@@ -101,7 +102,7 @@ def test_broken_bond_never_reforms():
         for _ in range(200):
             f = np.zeros((2, 3))
             t = np.zeros((2, 3))
-            assert B.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, 1e-6, f, t) == 0
+            assert KB.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, 1e-6, f, t) == 0
             assert not f.any() and not t.any()
             x += v * 1e-6
     assert broken[0] == 1 and not state.any() and B.broken_count(broken) == 1
@@ -123,7 +124,7 @@ def test_momentum_balance_random_motion():
         w = rng.normal(size=(n, 3))
         f = np.zeros((n, 3))
         t = np.zeros((n, 3))
-        B.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, 1e-5, f, t)
+        KB.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, 1e-5, f, t)
         scale = np.abs(f).max()
         assert np.abs(f.sum(0)).max() < 1e-12 * scale
         assert np.abs((np.cross(x, f) + t).sum(0)).max() < 1e-12 * scale * R * n
@@ -143,7 +144,7 @@ def test_rigid_rotation_makes_no_load():
         v = np.cross(w, x - ctr)
         f = np.zeros((2, 3))
         t = np.zeros((2, 3))
-        B.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, dt, f, t)
+        KB.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, dt, f, t)
         # exact rigid rotation of the positions over dt
         c, s = math.cos(om * dt), math.sin(om * dt)
         rot = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
@@ -178,7 +179,7 @@ def relax_chain(n_bonds, tip_force, params, n_steps):
     for _ in range(n_steps):
         f = np.zeros((n, 3))
         t = np.zeros((n, 3))
-        B.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, dt, f, t)
+        KB.bond_forces(x, v, w, radius, bi, bj, tab, state, broken, dt, f, t)
         f[-1] += tip_force
         v += dt * (f / m - c * v)
         w += dt * (t / ine - c * w)
@@ -233,7 +234,7 @@ def test_agglomerate_volume_and_touching(shape, nb):
     assert a.bi.size == nb
     gaps = np.linalg.norm(a.offsets[a.bj] - a.offsets[a.bi], axis=1) - 2 * a.radii[0]
     assert np.allclose(gaps, 0.0, atol=1e-15)
-    assert np.allclose(a.table[:, B.B_RBAR], 0.8 * a.radii[0])
+    assert np.allclose(a.table[:, KB.B_RBAR], 0.8 * a.radii[0])
 
 
 def test_bad_input():

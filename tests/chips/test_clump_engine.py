@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from chips import clumps as C
-from chips import rigid as RG
+from chips.kernels import rigid as RG
 from chips.clump_engine import ClumpSimulation
 from chips.engine import Watchdog
 from chips.kernels.walls import PL_COLS

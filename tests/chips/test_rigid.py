@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from chips import clumps as C
-from chips import rigid as R
+from chips.kernels import rigid as R
 
 
 def rand_quat(rng):

@@ -7,6 +7,7 @@ import pytest
 
 import chips
 from chips import auger as A
+from chips.kernels import auger as KA
 from chips import packing as PK
 from chips.scenes import transport as T
 
@@ -35,7 +36,7 @@ def _overlaps(bed, geom, r_hole):
     np.fill_diagonal(d, np.inf)
     pair = (r[:, None] + r[None, :] - d) / np.minimum(r[:, None], r[None, :])
     g = A.pack_auger(geom)
-    aug = np.array([(r[i] - A.auger_distance(*x[i], g)[0]) / r[i] for i in range(r.size)])
+    aug = np.array([(r[i] - KA.auger_distance(*x[i], g)[0]) / r[i] for i in range(r.size)])
     wall = (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r
     bottom = (r - x[:, 2]) / r
     return pair.max(), aug.max(), wall.max(), bottom.max()

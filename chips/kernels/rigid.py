@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from ._jit import njit
+from .._jit import njit
 
 
 @njit
@@ -179,6 +179,31 @@ def free_rotor_step(q, lb, inertia, dt):
     n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     for i in range(4):
         q[i] /= n
+
+
+@njit
+def kick_bodies(vel, lw, force, torque, inv_mass, g0, g1, g2, h, frozen):
+    """Kick of the unfrozen bodies over h: v += h (F / M + g), L_w += h T (world frame)."""
+    for b in range(vel.shape[0]):
+        if frozen[b]:
+            continue
+        vel[b, 0] += h * (force[b, 0] * inv_mass[b] + g0)
+        vel[b, 1] += h * (force[b, 1] * inv_mass[b] + g1)
+        vel[b, 2] += h * (force[b, 2] * inv_mass[b] + g2)
+        lw[b, 0] += h * torque[b, 0]
+        lw[b, 1] += h * torque[b, 1]
+        lw[b, 2] += h * torque[b, 2]
+
+
+@njit
+def drift_bodies(com, vel, dt, frozen):
+    """Drift of the centres of the unfrozen bodies over dt: x += dt v."""
+    for b in range(com.shape[0]):
+        if frozen[b]:
+            continue
+        com[b, 0] += dt * vel[b, 0]
+        com[b, 1] += dt * vel[b, 1]
+        com[b, 2] += dt * vel[b, 2]
 
 
 @njit
