@@ -116,31 +116,36 @@ class ClumpSimulation(Simulation):
                              self.v)
         self.w[:] = self.omega[self._own]
 
-    def _step(self, fused_first: bool, sync: bool):
+    # the integrate phases of the engine step (chips.engine docstring: 1, 2 and 8)
+    def _integrate_first(self, pending: bool):
+        """Phase 1 for the bodies: kick, drift, rotation, then the spheres follow (module
+        docstring, 1-3). A pending second half of the last step is done first."""
+        if pending:
+            self._integrate_second()
         g = self.gravity
-        h = 0.5 * self.dt
-        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
-              self.frozen)
+        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2],
+                       0.5 * self.dt, self.frozen)
         RG.drift_bodies(self.com, self.vel, self.dt, self.frozen)
         keep = self.lw[self.frozen].copy() if self.frozen.any() else None
         RG.rotate_bodies(self.quat, self.lw, self.binertia, self.dt)
         if keep is not None:
             self.lw[self.frozen] = keep
         self._spheres()
-        if ki.max_displacement2(self.x, self.x0) > 0.25 * self.skin * self.skin:
-            self.rebuild()
-        self.time += self.dt
-        for aug in self.augers:
-            aug.advance(self.time)
-        self.compute_forces()
+
+    def _displacement2(self) -> float:
+        return ki.max_displacement2(self.x, self.x0)
+
+    def _integrate_second(self):
+        """Phase 8 for the bodies: gather the sphere forces, kick, sphere velocities (module
+        docstring, 4-5)."""
         self._gather()
-        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2], h,
-              self.frozen)
+        g = self.gravity
+        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2],
+                       0.5 * self.dt, self.frozen)
         RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
         RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,
                              self.v)
         self.w[:] = self.omega[self._own]
-        self.step_count += 1
 
     # ---------------------------------------------------------------- diagnostics
     def kinetic_energy(self) -> tuple[float, float]:

@@ -1,14 +1,22 @@
 """The DEM engine: particle state (structure of arrays) and the step loop.
 
-One step (velocity Verlet, `kernels.integrate`), in this order and nowhere else:
+One step (`Simulation._step`; velocity Verlet, `kernels.integrate`), in this order and nowhere
+else (as the fixes of a LIGGGHTS input run in their order):
 
     1. integrate, first half   kick + drift, track the largest displacement since the last build
     2. neighbours              rebuild (re-sort by cell, new list, carry the contact history)
                                only when a particle has moved more than skin/2
     3. pair forces             hertz + history + rolling over the neighbour list
-    4. wall forces             planes, cylinders, then the moving auger (if any)
-    5. integrate, second half  kick with the new forces (gravity added here and in 1)
-    6. output                  time series, watchdog, frames, checkpoints (every k steps)
+    4. walls                   planes, cylinders (fused with 3 into one pass on the half list)
+    5. tool                    the moving wall (the auger): moved to the step's time, its contacts
+    6. bonds                   bonded-particle forces (parallel bonds of agglomerates)
+    7. sinks                   act last on the summed forces: hold their particles at rest
+    8. integrate, second half  kick with the new forces (gravity added here and in 1)
+    9. output                  time series, watchdog, frames, checkpoints (every k steps; `run`)
+
+The hooks are named keywords of `Simulation`, each with a small protocol (`Tool`, `Hook`):
+`tool` (one, or None), `bonds` and `sinks` (sequences). A fidelity with other bodies overrides
+only the integrate phases 1, 2 (its displacement) and 8 (`chips.clump_engine`: rigid clumps).
 
 Python orchestrates; the numba kernels under `chips.kernels` do the work on plain arrays.
 The pair list is a half list (each pair once, Newton's third law) on any thread count: threads
@@ -20,6 +28,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -50,6 +59,28 @@ class Watchdog:
     energy_scale: float = 0.0
 
 
+class Hook(Protocol):
+    """A bond set or a sink of the step (phases 6, 7 of the module docstring)."""
+
+    def rebuild(self, sim: "Simulation", perm) -> None:
+        """At every neighbour rebuild, after the particles were re-sorted: perm[new] = old
+        index (None at the first build: nothing to carry)."""
+
+    def add_forces(self, sim: "Simulation") -> None:
+        """Its phase of the step: bonds add to sim.f / sim.t; a sink sets them for the
+        particles it holds (it runs after every other force)."""
+
+    def memory_bytes(self) -> int:
+        """Bytes of its persistent arrays."""
+
+
+class Tool(Hook, Protocol):
+    """The moving wall of the step (phase 5): a `Hook` that also moves with time."""
+
+    def advance(self, t: float) -> None:
+        """Move to the time t (the engine calls it before the tool's add_forces)."""
+
+
 class Simulation:
     """Spheres between walls. All arrays SI, shape (N, 3) or (N,).
 
@@ -57,13 +88,14 @@ class Simulation:
     table `ptab` (`materials.pair_table`), `planes` (rows of `kernels.walls` PL_COLS),
     `cylinders` (CY_COLS rows), gravity vector, dt, skin, rolling model name, threads,
     domain box (lo, hi) that must contain every particle, initial overlap tolerance (fraction of
-    the smaller radius), `augers` (moving-tool walls with `advance(t)` and `add_forces(sim)`).
+    the smaller radius); the hooks of the step (module docstring): `tool` (a `Tool`, the moving
+    auger, or None), `bonds` and `sinks` (sequences of `Hook`).
     """
 
     def __init__(self, x, r, material, materials, ptab, *, planes=None, cylinders=None,
                  gravity=(0.0, 0.0, 0.0), dt, skin, rolling="epsd2", threads=1,
-                 domain=None, v=None, w=None, overlap_tolerance=0.01, watchdog=None, augers=(),
-                 full_list=False):
+                 domain=None, v=None, w=None, overlap_tolerance=0.01, watchdog=None, tool=None,
+                 bonds=(), sinks=(), full_list=False):
         x = np.ascontiguousarray(x, dtype=np.float64)
         r = np.ascontiguousarray(r, dtype=np.float64)
         n = x.shape[0]
@@ -91,7 +123,7 @@ class Simulation:
             planes, dtype=np.float64).reshape(-1, kw.PL_COLS)
         self.cylinders = np.zeros((0, kw.CY_COLS)) if cylinders is None else \
             np.ascontiguousarray(cylinders, dtype=np.float64).reshape(-1, kw.CY_COLS)
-        self.augers = list(augers)
+        self._set_hooks(tool, bonds, sinks)
         self.gravity = np.asarray(gravity, dtype=np.float64).reshape(3)
         self.dt = float(dt)
         self.skin = float(skin)
@@ -102,8 +134,6 @@ class Simulation:
         self.domain = None if domain is None else (np.asarray(domain[0], float),
                                                    np.asarray(domain[1], float))
         self.overlap_tolerance = float(overlap_tolerance)
-        for aug in self.augers:
-            aug.advance(0.0)
         self.watchdog = watchdog or Watchdog()
         # particle state (kept sorted by cell; `ids` maps back to the input order)
         self.ids = np.arange(n, dtype=np.int64)
@@ -139,6 +169,15 @@ class Simulation:
                 f"initial overlap of particles {self.ids[i]} and {self.ids[j]} = {q:.3g} of the "
                 f"smaller radius: allowed: <= overlap_tolerance = {self.overlap_tolerance}")
         self.compute_forces()
+
+    def _set_hooks(self, tool, bonds, sinks):
+        self.tool = tool
+        self.bonds = list(bonds)
+        self.sinks = list(sinks)
+
+    def _hooks(self) -> list:
+        """The hooks in the order of the step."""
+        return ([] if self.tool is None else [self.tool]) + self.bonds + self.sinks
 
     # ------------------------------------------------------------------ checks
     def _check_inside(self):
@@ -220,8 +259,8 @@ class Simulation:
                                   perm.astype(np.int64))
         self.wrowptr, self.wnbr, self.whist = wrowptr, wnbr, whist
         self._plan_blocks()
-        for aug in self.augers:
-            aug.rebuild(self, perm if carry_history else None)
+        for hook in self._hooks():
+            hook.rebuild(self, perm if carry_history else None)
         self._list_half = self.half
         self.x0 = self.x.copy()
         self.rebuilds += 1
@@ -235,9 +274,55 @@ class Simulation:
         self.gf = np.zeros((ng, 3))
         self.gt = np.zeros((ng, 3))
 
-    # ------------------------------------------------------------------ forces
+    # ------------------------------------------------------------------ step
+    def step(self):
+        """One time step; the order of work is the module docstring's."""
+        self._step(fused_first=False, sync=True)
+
+    def _step(self, fused_first: bool, sync: bool):
+        """One step, phases 1-8 of the module docstring. `fused_first`: the previous step's
+        second half is still pending and is fused with this step's first half; `sync`: finish
+        with the second half (velocities at the step end), else leave it pending."""
+        self._integrate_first(fused_first)                              # 1 integrate
+        if self._displacement2() > 0.25 * self.skin * self.skin:        # 2 neighbours
+            self.rebuild()
+        self.time += self.dt
+        self._pair_and_wall_forces()                                    # 3 pairs + 4 walls
+        self._tool_forces()                                             # 5 tool
+        self._bond_forces()                                             # 6 bonds
+        self._sink_forces()                                             # 7 sinks
+        if sync:
+            self._integrate_second()                                    # 8 integrate
+        self.step_count += 1
+
     def compute_forces(self):
-        """Pair forces, then wall forces, into self.f / self.t (gravity is in the integrator)."""
+        """Phases 3-7 at the current time (the forces a run starts from)."""
+        self._pair_and_wall_forces()
+        self._tool_forces()
+        self._bond_forces()
+        self._sink_forces()
+
+    # ------------------------------------------------------------------ phases
+    def _integrate_first(self, pending: bool):
+        """Phase 1: kick + drift (fused with the pending second half of the last step)."""
+        g = self.gravity
+        integ = ki.second_then_first if pending else ki.first_half
+        integ(self.x, self.v, self.w, self.f, self.t, self.inv_m, self.inv_i,
+              g[0], g[1], g[2], self.dt, self.x0, self._disp)
+
+    def _displacement2(self) -> float:
+        """Phase 2's criterion: the largest squared displacement since the last build."""
+        return self._disp[0]
+
+    def _integrate_second(self):
+        """Phase 8: kick with the new forces."""
+        g = self.gravity
+        ki.second_half(self.v, self.w, self.f, self.t, self.inv_m, self.inv_i,
+                       g[0], g[1], g[2], self.dt)
+
+    def _pair_and_wall_forces(self):
+        """Phases 3 + 4: pair forces, then wall forces, into self.f / self.t (they are
+        overwritten; gravity is in the integrator)."""
         if self.half:
             kf.contact_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr,
                               self.nbr, self.hist, self.touch, self.planes, self.cylinders,
@@ -251,36 +336,26 @@ class Simulation:
             kw.wall_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.planes,
                            self.cylinders, self.ptab, self._rolling_code, self.dt, self.wrowptr,
                            self.wnbr, self.whist, self.f, self.t)
-        for aug in self.augers:
-            aug.add_forces(self)
 
-    # ------------------------------------------------------------------ step
-    def step(self):
-        """One time step; the order of work is the module docstring's."""
-        self._step(fused_first=False, sync=True)
+    def _tool_forces(self):
+        """Phase 5: the tool moves to the current time and adds its contact forces."""
+        if self.tool is not None:
+            self.tool.advance(self.time)
+            self.tool.add_forces(self)
 
-    def _step(self, fused_first: bool, sync: bool):
-        """One step. `fused_first`: the previous step's second half is still pending and is
-        fused with this step's first half; `sync`: finish with the second half (velocities at
-        the step end), else leave it pending for the next step."""
-        g = self.gravity
-        integ = ki.second_then_first if fused_first else ki.first_half
-        integ(self.x, self.v, self.w, self.f, self.t, self.inv_m, self.inv_i,
-              g[0], g[1], g[2], self.dt, self.x0, self._disp)              # 1 integrate
-        if self._disp[0] > 0.25 * self.skin * self.skin:                   # 2 neighbours
-            self.rebuild()
-        self.time += self.dt
-        for aug in self.augers:
-            aug.advance(self.time)
-        self.compute_forces()                                               # 3 + 4 forces
-        if sync:
-            ki.second_half(self.v, self.w, self.f, self.t, self.inv_m, self.inv_i,
-                           g[0], g[1], g[2], self.dt)                       # 5 integrate
-        self.step_count += 1
+    def _bond_forces(self):
+        """Phase 6."""
+        for bonds in self.bonds:
+            bonds.add_forces(self)
+
+    def _sink_forces(self):
+        """Phase 7 (last of the forces)."""
+        for sink in self.sinks:
+            sink.add_forces(self)
 
     def run(self, nsteps: int, *, observers=(), progress=None, label=""):
         """Advance `nsteps` steps; call each observer(sim) every its `interval` steps
-        (watchdog, time series, frames, checkpoints: step 6). Between those steps the second
+        (watchdog, time series, frames, checkpoints: phase 9). Between those steps the second
         half of the integration is fused with the next first half. Returns the wall time (s)."""
         wd = self.watchdog
         every = [(o, max(1, int(o.interval))) for o in observers if o.interval > 0]
@@ -340,7 +415,7 @@ class Simulation:
         for name, val in vars(self).items():
             if isinstance(val, np.ndarray):
                 total += val.nbytes
-        return total + sum(a.memory_bytes() for a in self.augers)
+        return total + sum(h.memory_bytes() for h in self._hooks())
 
     def by_id(self, name: str) -> np.ndarray:
         """Array `name` in the input order of the particles."""
@@ -367,17 +442,21 @@ class Simulation:
         return st
 
     @classmethod
-    def from_state(cls, st: dict, materials, *, threads=None, augers=()):
-        """Rebuild a Simulation from `state()`. The stored neighbour list is reused (so the run
-        continues bit for bit) after checking that it still holds every touching pair."""
+    def from_state(cls, st: dict, materials, *, threads=None, tool=None, bonds=(), sinks=()):
+        """Rebuild a Simulation from `state()` with the hooks given (their own state is the
+        caller's; the tool is moved to the stored time). The stored neighbour list is reused
+        (so the run continues bit for bit) after checking that it still holds every touching
+        pair."""
         self = cls.__new__(cls)
         for k in cls.STATE:
             setattr(self, k, np.array(st[k]))
         self.n = self.x.shape[0]
         self.materials = list(materials)
-        self.augers = list(augers)
+        self._set_hooks(tool, bonds, sinks)
         self.step_count = int(st["step_count"])
         self.time = float(st["time"])
+        if tool is not None:
+            tool.advance(self.time)
         self.dt = float(st["dt"])
         self.skin = float(st["skin"])
         self.rolling = str(st["rolling"])

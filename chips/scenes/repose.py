@@ -256,7 +256,7 @@ def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolera
             hooks = [sink]
         return Simulation(np.vstack([x, ch.xb]), np.concatenate([ch.r, ch.rb]),
                           np.zeros(n + nbb, int), mats, tab, cylinders=cylinders,
-                          augers=hooks, **kw)
+                          sinks=hooks, **kw)
     com, quat = (ch.x, ch.quat) if state is None else (state[0][:ch.mass.size],
                                                        state[1][:ch.mass.size])
     nb = ch.mass.size
@@ -528,7 +528,7 @@ def _restore(path, key, ch, mats, kw):
             sink = Sink(ch.r.size + ch.nb_base)
             sink.parked[ch.r.size:] = True
             hooks = [sink]
-        sim = Simulation.from_state(sst, mats, threads=kw["threads"], augers=hooks)
+        sim = Simulation.from_state(sst, mats, threads=kw["threads"], sinks=hooks)
         for h in hooks:
             h.rebuild(sim, None)
     else:

@@ -411,7 +411,7 @@ def _sim(params, world, x, r, motion, gravity, dt, energy_scale, measured=True, 
                      cylinders=world.cylinders, gravity=(0.0, 0.0, -gravity), dt=dt,
                      skin=params.skin, rolling=params.contact.rolling, threads=params.threads,
                      overlap_tolerance=params.overlap_tolerance, watchdog=wd,
-                     augers=[aug, *hooks, sink])
+                     tool=aug, bonds=hooks, sinks=[sink])
     return sim, aug, sink
 
 
@@ -786,7 +786,7 @@ def blow_up_context(exc, sim, world, wmotion, live):
         return exc
     x = sim.x[k]
     rho = math.hypot(x[0], x[1])
-    aug = sim.augers[0]
+    aug = sim.tool
     xt = KA.world_to_tool(x[0], x[1], x[2], aug.phi, aug.ztool)
     d_tool = KA.auger_distance(xt[0], xt[1], xt[2], aug.g)[0] - sim.r[k]
     msg = (f"{exc.reason}; fastest chip sphere {int(sim.ids[k])} (radius {sim.r[k]:.3g} m) at "
@@ -948,10 +948,8 @@ class Run:
             bonds.bi = arr["bond_bi"].astype(np.int64)
             bonds.bj = arr["bond_bj"].astype(np.int64)
             hooks = [bonds]
-        sim = Simulation.from_state(st, world.materials, threads=threads,
-                                    augers=[aug, *hooks, sink])
-        for a in sim.augers:
-            a.advance(sim.time)
+        sim = Simulation.from_state(st, world.materials, threads=threads, tool=aug,
+                                    bonds=hooks, sinks=[sink])
         run = cls(**ctx["common"], world=world, wmotion=wmotion, sim=sim, aug=aug, sink=sink,
                   bonds=bonds, chip_of=arr["chip_of"].astype(np.int64))
         run.ledger = M.DischargeLedger(run.mass, run.z_d)

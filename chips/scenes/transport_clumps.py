@@ -74,7 +74,7 @@ def _sim(params, world, ch: Charge, motion, gravity, dt, scale, measured=True):
                           gravity=(0.0, 0.0, -gravity), dt=dt, skin=params.skin,
                           rolling=params.contact.rolling, threads=params.threads,
                           overlap_tolerance=params.overlap_tolerance, watchdog=wd,
-                          augers=[aug])
+                          tool=aug)
     return sim, aug
 
 
@@ -269,7 +269,7 @@ class ClumpRun(T.Run):
         arr = meta["arrays"]
         world, wmotion = ctx["world"], ctx["wmotion"]
         aug = T.MeasuredAugerWall.from_checkpoint(world.geom, wmotion, T.MAT_STEEL, arr)
-        sim = _ResumedClumps.from_state(st, world.materials, threads=threads, augers=[aug])
+        sim = _ResumedClumps.from_state(st, world.materials, threads=threads, tool=aug)
         for k in CLUMP_STATE:
             a = arr["clump" + k]
             setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen" else a.dtype))

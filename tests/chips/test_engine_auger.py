@@ -23,7 +23,7 @@ def _sim(x0, motion, gravity, mu=2.0, mur=2.0):
     aug = AugerWall(geom, motion, material=1)
     dt = 0.2 * rayleigh_time(RADIUS, CHIP.density, CHIP.shear_modulus, CHIP.poisson_ratio)
     return Simulation(np.array([x0]), np.array([RADIUS]), np.zeros(1, int), [CHIP, STEEL], tab,
-                      gravity=gravity, dt=dt, skin=0.1e-3, rolling="epsd2", augers=[aug],
+                      gravity=gravity, dt=dt, skin=0.1e-3, rolling="epsd2", tool=aug,
                       overlap_tolerance=0.2), geom
 
 
