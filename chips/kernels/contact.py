@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 
-from .._jit import njit, pjit, prange
+from .._jit import njit, njit_inline, pjit, prange
 
 ROLL_OFF = 0
 ROLL_EPSD2 = 1
@@ -149,6 +149,47 @@ def sphere_contact(hist, k, enx, eny, enz, delta, vrx, vry, vrz, wsx, wsy, wsz,
     return (fn * enx + ft0, fn * eny + ft1, fn * enz + ft2, c0, c1, c2, m0, m1, m2)
 
 
+@njit_inline
+def pair_contact(i, j, k, x, v, w, r, m, mat, hist, ptab, rolling, dt):
+    """One listed pair: sphere i and its partner j in slot k of a neighbour list (full or half;
+    the one pair-force computation of both list kernels). Returns (touching, then F on i (3),
+    e_n x F_t (3), M (3) as `sphere_contact`); a pair that does not touch gives False and
+    zeros and leaves the history of slot k to the caller."""
+    d0 = x[i, 0] - x[j, 0]
+    d1 = x[i, 1] - x[j, 1]
+    d2 = x[i, 2] - x[j, 2]
+    ri = r[i]
+    rj = r[j]
+    rsum = ri + rj
+    dd = d0 * d0 + d1 * d1 + d2 * d2
+    if dd >= rsum * rsum:
+        return False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    dist = math.sqrt(dd)
+    inv = 1.0 / dist
+    mi = m[i]
+    mj = m[j]
+    ai = mat[i]
+    aj = mat[j]
+    F0, F1, F2, c0, c1, c2, M0, M1, M2 = sphere_contact(
+        hist, k, d0 * inv, d1 * inv, d2 * inv, rsum - dist,
+        v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
+        ri * w[i, 0] + rj * w[j, 0], ri * w[i, 1] + rj * w[j, 1],
+        ri * w[i, 2] + rj * w[j, 2],
+        w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
+        ri * rj / rsum, mi * mj / (mi + mj),
+        ptab[ai, aj, 0], ptab[ai, aj, 1], ptab[ai, aj, 2], ptab[ai, aj, 3],
+        ptab[ai, aj, 4], rolling, dt)
+    return True, F0, F1, F2, c0, c1, c2, M0, M1, M2
+
+
+@njit_inline
+def add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2, c0, c1, c2, M0, M1, M2):
+    """The running force and torque sums on sphere i after one more contact of
+    `sphere_contact`: F, and the torque -r_i (e_n x F_t) - M."""
+    return (fx + F0, fy + F1, fz + F2,
+            tx - (ri * c0 + M0), ty - (ri * c1 + M1), tz - (ri * c2 + M2))
+
+
 @njit
 def clear_history(hist, k):
     if (hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0 or hist[k, 3] != 0.0
@@ -164,12 +205,7 @@ def pair_forces_full(x, v, w, r, m, mat, rowptr, nbr, hist, ptab, rolling, dt, f
     is the half list of `forces.contact_forces`; this is the measured alternative.)"""
     n = x.shape[0]
     for i in prange(n):
-        xi0 = x[i, 0]
-        xi1 = x[i, 1]
-        xi2 = x[i, 2]
         ri = r[i]
-        mi = m[i]
-        ai = mat[i]
         fx = 0.0
         fy = 0.0
         fz = 0.0
@@ -177,35 +213,13 @@ def pair_forces_full(x, v, w, r, m, mat, rowptr, nbr, hist, ptab, rolling, dt, f
         ty = 0.0
         tz = 0.0
         for k in range(rowptr[i], rowptr[i + 1]):
-            j = nbr[k]
-            d0 = xi0 - x[j, 0]
-            d1 = xi1 - x[j, 1]
-            d2 = xi2 - x[j, 2]
-            rj = r[j]
-            rsum = ri + rj
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if dd >= rsum * rsum:
+            on, F0, F1, F2, c0, c1, c2, M0, M1, M2 = pair_contact(
+                i, nbr[k], k, x, v, w, r, m, mat, hist, ptab, rolling, dt)
+            if not on:
                 clear_history(hist, k)
                 continue
-            dist = math.sqrt(dd)
-            inv = 1.0 / dist
-            mj = m[j]
-            aj = mat[j]
-            F0, F1, F2, c0, c1, c2, M0, M1, M2 = sphere_contact(
-                hist, k, d0 * inv, d1 * inv, d2 * inv, rsum - dist,
-                v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
-                ri * w[i, 0] + rj * w[j, 0], ri * w[i, 1] + rj * w[j, 1],
-                ri * w[i, 2] + rj * w[j, 2],
-                w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                ri * rj / rsum, mi * mj / (mi + mj),
-                ptab[ai, aj, 0], ptab[ai, aj, 1], ptab[ai, aj, 2], ptab[ai, aj, 3],
-                ptab[ai, aj, 4], rolling, dt)
-            fx += F0
-            fy += F1
-            fz += F2
-            tx -= ri * c0 + M0
-            ty -= ri * c1 + M1
-            tz -= ri * c2 + M2
+            fx, fy, fz, tx, ty, tz = add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2,
+                                              c0, c1, c2, M0, M1, M2)
         f[i, 0] = fx
         f[i, 1] = fy
         f[i, 2] = fz

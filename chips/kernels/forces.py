@@ -9,12 +9,10 @@ slots evenly (`plan_blocks`).
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from .._jit import pjit, prange
-from .contact import sphere_contact
+from .contact import add_to_i, pair_contact
 from .walls import wall_row
 
 
@@ -58,12 +56,7 @@ def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinde
                 gf[q, d] = 0.0
                 gt[q, d] = 0.0
         for i in range(lo, hi):
-            xi0 = x[i, 0]
-            xi1 = x[i, 1]
-            xi2 = x[i, 2]
             ri = r[i]
-            mi = m[i]
-            ai = mat[i]
             fx = 0.0
             fy = 0.0
             fz = 0.0
@@ -72,38 +65,18 @@ def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinde
             tz = 0.0
             for k in range(rowptr[i], rowptr[i + 1]):
                 j = nbr[k]
-                d0 = xi0 - x[j, 0]
-                d1 = xi1 - x[j, 1]
-                d2 = xi2 - x[j, 2]
-                rj = r[j]
-                rsum = ri + rj
-                dd = d0 * d0 + d1 * d1 + d2 * d2
-                if dd >= rsum * rsum:
+                on, F0, F1, F2, c0, c1, c2, M0, M1, M2 = pair_contact(
+                    i, j, k, x, v, w, r, m, mat, hist, ptab, rolling, dt)
+                if not on:
                     if touch[k]:
                         for q in range(hist.shape[1]):
                             hist[k, q] = 0.0
                         touch[k] = 0
                     continue
                 touch[k] = 1
-                dist = math.sqrt(dd)
-                inv = 1.0 / dist
-                mj = m[j]
-                aj = mat[j]
-                F0, F1, F2, c0, c1, c2, M0, M1, M2 = sphere_contact(
-                    hist, k, d0 * inv, d1 * inv, d2 * inv, rsum - dist,
-                    v[i, 0] - v[j, 0], v[i, 1] - v[j, 1], v[i, 2] - v[j, 2],
-                    ri * w[i, 0] + rj * w[j, 0], ri * w[i, 1] + rj * w[j, 1],
-                    ri * w[i, 2] + rj * w[j, 2],
-                    w[i, 0] - w[j, 0], w[i, 1] - w[j, 1], w[i, 2] - w[j, 2],
-                    ri * rj / rsum, mi * mj / (mi + mj),
-                    ptab[ai, aj, 0], ptab[ai, aj, 1], ptab[ai, aj, 2], ptab[ai, aj, 3],
-                    ptab[ai, aj, 4], rolling, dt)
-                fx += F0
-                fy += F1
-                fz += F2
-                tx -= ri * c0 + M0
-                ty -= ri * c1 + M1
-                tz -= ri * c2 + M2
+                fx, fy, fz, tx, ty, tz = add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2,
+                                                  c0, c1, c2, M0, M1, M2)
+                rj = r[j]
                 if j < hi:
                     f[j, 0] -= F0
                     f[j, 1] -= F1

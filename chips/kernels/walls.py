@@ -25,7 +25,7 @@ import math
 from .._jit import njit, njit_inline, pjit, prange
 import numpy as np
 
-from .contact import clear_history, sphere_contact
+from .contact import add_to_i, clear_history, sphere_contact
 
 # plane rows: px py pz nx ny nz vx vy vz material
 PL_COLS = 10
@@ -156,12 +156,8 @@ def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowpt
             w[i, 0], w[i, 1], w[i, 2] - wwz,
             ri, mi, ptab[a, wm, 0], ptab[a, wm, 1], ptab[a, wm, 2], ptab[a, wm, 3],
             ptab[a, wm, 4], rolling, dt)
-        fx += F0
-        fy += F1
-        fz += F2
-        tx -= ri * c0 + M0
-        ty -= ri * c1 + M1
-        tz -= ri * c2 + M2
+        fx, fy, fz, tx, ty, tz = add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2,
+                                          c0, c1, c2, M0, M1, M2)
     return fx, fy, fz, tx, ty, tz
 
 
