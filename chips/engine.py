@@ -221,25 +221,10 @@ class Simulation:
     def rebuild(self, carry_history=True):
         """Re-sort particles by cell, build the neighbour list, carry the contact history."""
         self._check_escape()
-        lo, inv_cell, dims = kn.build_cells(self.x, self.cell_size)
-        n0, n1, n2 = (int(d) for d in dims)
-        keys = np.empty(self.n, dtype=np.int64)
-        kn.cell_keys(self.x, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, keys)
-        perm = np.argsort(keys, kind="stable")
-        keys = keys[perm]
+        perm, rowptr, nbr = kn.sorted_list(self.x, self.r, self.skin, self.cell_size, self.half)
         for name in ("x", "v", "w", "f", "t", "r", "mat", "m", "inv_m", "inertia", "inv_i",
                      "ids"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
-        cellstart = np.zeros(n0 * n1 * n2 + 1, dtype=np.int64)
-        np.cumsum(np.bincount(keys, minlength=n0 * n1 * n2), out=cellstart[1:])
-        counts = np.empty(self.n, dtype=np.int64)
-        args = (self.x, self.r, self.skin, cellstart, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2,
-                self.half)
-        kn.count_neighbours(*args, counts)
-        rowptr = np.zeros(self.n + 1, dtype=np.int64)
-        np.cumsum(counts, out=rowptr[1:])
-        nbr = np.empty(int(rowptr[-1]), dtype=np.int32)
-        kn.fill_neighbours(*args, rowptr, nbr)
         hist = np.zeros((nbr.size, kc.N_HIST))
         if carry_history and self.hist.size:
             kn.remap_history(rowptr, nbr, hist, self.rowptr, self.nbr, self.hist,
@@ -247,6 +232,7 @@ class Simulation:
         self.rowptr, self.nbr, self.hist = rowptr, nbr, hist
         self.touch = np.any(hist != 0.0, axis=1).astype(np.uint8)
         # wall list: walls within r + skin of each sphere
+        counts = np.empty(self.n, dtype=np.int64)
         kw.count_wall_candidates(self.x, self.r, self.planes, self.cylinders, self.skin, counts)
         wrowptr = np.zeros(self.n + 1, dtype=np.int64)
         np.cumsum(counts, out=wrowptr[1:])
@@ -480,21 +466,8 @@ class Simulation:
 
     def _verify_list(self):
         """Re-run the neighbour search and check the stored list holds every touching pair."""
-        lo, inv_cell, dims = kn.build_cells(self.x, self.cell_size)
-        n0, n1, n2 = (int(d) for d in dims)
-        keys = np.empty(self.n, dtype=np.int64)
-        kn.cell_keys(self.x, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, keys)
-        perm = np.argsort(keys, kind="stable")
-        xs, rs = self.x[perm], self.r[perm]
-        cellstart = np.zeros(n0 * n1 * n2 + 1, dtype=np.int64)
-        np.cumsum(np.bincount(keys[perm], minlength=n0 * n1 * n2), out=cellstart[1:])
-        counts = np.empty(self.n, dtype=np.int64)
-        args = (xs, rs, 0.0, cellstart, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, False)
-        kn.count_neighbours(*args, counts)
-        rowptr = np.zeros(self.n + 1, dtype=np.int64)
-        np.cumsum(counts, out=rowptr[1:])
-        nbr = np.empty(int(rowptr[-1]), dtype=np.int32)
-        kn.fill_neighbours(*args, rowptr, nbr)
+        perm, rowptr, nbr = kn.sorted_list(self.x, self.r, 0.0, self.cell_size, False)
+        counts = np.diff(rowptr)
         # map the reference list back to the stored order
         inv = np.empty(self.n, dtype=np.int64)
         inv[perm] = np.arange(self.n)

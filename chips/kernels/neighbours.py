@@ -130,6 +130,28 @@ def build_cells(x: np.ndarray, cell: float, max_cells: int = 1 << 24):
     return lo, 1.0 / cell, dims
 
 
+def sorted_list(x: np.ndarray, r: np.ndarray, skin: float, cell: float, half: bool):
+    """Sort the particles by cell and list their pairs (module docstring): returns (perm,
+    rowptr, nbr), perm[new] = old index, the CSR list in the sorted order (of x[perm])."""
+    n = x.shape[0]
+    lo, inv_cell, dims = build_cells(x, cell)
+    n0, n1, n2 = (int(d) for d in dims)
+    keys = np.empty(n, dtype=np.int64)
+    cell_keys(x, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, keys)
+    perm = np.argsort(keys, kind="stable")
+    cellstart = np.zeros(n0 * n1 * n2 + 1, dtype=np.int64)
+    np.cumsum(np.bincount(keys, minlength=n0 * n1 * n2), out=cellstart[1:])
+    counts = np.empty(n, dtype=np.int64)
+    args = (np.ascontiguousarray(x[perm]), np.ascontiguousarray(r[perm]), skin, cellstart,
+            lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, half)
+    count_neighbours(*args, counts)
+    rowptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(counts, out=rowptr[1:])
+    nbr = np.empty(int(rowptr[-1]), dtype=np.int32)
+    fill_neighbours(*args, rowptr, nbr)
+    return perm, rowptr, nbr
+
+
 @njit
 def max_overlap_ratio(x, r, rowptr, nbr):
     """Largest overlap / smaller radius over the listed pairs, and the pair (i, j) where it is."""

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 import chips
 from chips.engine import BlowUpError
@@ -21,11 +22,30 @@ def tiny(**kw):
                         box_settle=kw.pop("box_settle", TINY), **kw)
 
 
-def test_rayleigh_time_closed_form_and_min_over_particles():
+def _rayleigh_root(nu):
+    """alpha = c_R / c_S, the root in (0, 1) of the Rayleigh equation (2 - a^2)^2 =
+    4 sqrt(1 - a^2) sqrt(1 - kappa a^2), kappa = c_S^2 / c_P^2 = (1 - 2 nu) / (2 (1 - nu))
+    (Achenbach 1973, Wave Propagation in Elastic Solids, s5.11)."""
+    kappa = (1 - 2 * nu) / (2 * (1 - nu))
+    return brentq(lambda a: (2 - a * a) ** 2 - 4 * math.sqrt(1 - a * a)
+                  * math.sqrt(1 - kappa * a * a), 0.5, 1 - 1e-12)
+
+
+@pytest.mark.parametrize("nu", [0.0, 0.15, 0.3, 0.45, 0.5])
+def test_rayleigh_time_is_the_wave_crossing_time(nu):
+    """T_R = pi R / c_R, c_R = alpha sqrt(G / rho) from the exact Rayleigh root; the fit
+    0.1631 nu + 0.8766 (Li, Xu & Thornton 2005) is within 0.30 % of alpha on nu in [0, 0.5]
+    (largest at the ends, tabulated on a 0.05 grid), so 0.35 % bounds it."""
     G = MAT.shear_modulus
-    tr = rayleigh_time(R, MAT.density, G, 0.3)
-    assert tr == pytest.approx(math.pi * R * math.sqrt(MAT.density / G) / (0.1631 * 0.3 + 0.8766),
-                               rel=1e-14)
+    exact = math.pi * R / (_rayleigh_root(nu) * math.sqrt(G / MAT.density))
+    assert rayleigh_time(R, MAT.density, G, nu) == pytest.approx(exact, rel=3.5e-3)
+    # T_R grows linearly with R and with sqrt(rho / G)
+    assert rayleigh_time(2 * R, 4 * MAT.density, G, nu) == pytest.approx(
+        4 * rayleigh_time(R, MAT.density, G, nu), rel=1e-14)
+
+
+def test_rayleigh_time_min_over_particles():
+    G = MAT.shear_modulus
     soft = Material(density=2700.0, youngs_modulus=1e6, poisson_ratio=0.3)
     mats = [MAT, soft]
     tab = pair_table(mats, {(0, 0): Interaction(), (0, 1): Interaction(), (1, 1): Interaction()})

@@ -1,0 +1,122 @@
+"""Velocity-Verlet kernels (chips.kernels.integrate) on small arrays, against closed forms:
+free flight under gravity is exact (constant acceleration: x = x0 + v0 t + g t^2 / 2), and for a
+harmonic pair the scheme conserves its modified energy exactly, so the true energy stays within
+its closed-form band and returns after a period (Hairer, Lubich & Wanner 2006, Geometric
+Numerical Integration, s I.1 and IX.3)."""
+import math
+
+import numpy as np
+import pytest
+
+from chips.kernels import integrate as ki
+
+G = np.array([0.3, -1.1, -9.81])
+
+
+def _arrays(n, m=2.0e-6, inertia=3.0e-14):
+    return dict(x=np.zeros((n, 3)), v=np.zeros((n, 3)), w=np.zeros((n, 3)),
+                f=np.zeros((n, 3)), t=np.zeros((n, 3)), inv_m=np.full(n, 1.0 / m),
+                inv_i=np.full(n, 1.0 / inertia), x0=np.zeros((n, 3)), disp=np.zeros(1))
+
+
+def _first(a, dt, fused=False, g=G):
+    k = ki.second_then_first if fused else ki.first_half
+    k(a["x"], a["v"], a["w"], a["f"], a["t"], a["inv_m"], a["inv_i"], g[0], g[1], g[2], dt,
+      a["x0"], a["disp"])
+
+
+def _second(a, dt, g=G):
+    ki.second_half(a["v"], a["w"], a["f"], a["t"], a["inv_m"], a["inv_i"], g[0], g[1], g[2], dt)
+
+
+@pytest.mark.parametrize("fused", [False, True])
+def test_free_flight_under_gravity_is_exact(fused):
+    """No forces: after n steps x = x0 + v0 t + g t^2/2, v = v0 + g t (round-off only), with
+    the two half kicks split or fused; w changes only by the torque (here a constant one)."""
+    n, dt, steps = 5, 1e-5, 1000
+    a = _arrays(n)
+    rng = np.random.default_rng(0)
+    x0 = rng.uniform(-1e-3, 1e-3, (n, 3))
+    v0 = rng.normal(0.0, 0.1, (n, 3))
+    a["x"][:] = x0
+    a["v"][:] = v0
+    a["t"][:, 2] = 1e-12
+    for s in range(steps):
+        _first(a, dt, fused and s > 0)
+        if not fused or s == steps - 1:
+            _second(a, dt)
+    T = steps * dt
+    # round-off: ~steps additions of terms of size |v| dt: 1e3 steps x 1e-16 relative
+    np.testing.assert_allclose(a["x"], x0 + v0 * T + 0.5 * G * T * T, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(a["v"], v0 + G * T, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a["w"][:, 2], 1e-12 * a["inv_i"] * T, rtol=1e-12)
+    # the displacement since x0 (the neighbour build) is the largest one of the particles
+    d2 = np.max(np.sum((a["x"] - a["x0"]) ** 2, axis=1))
+    assert a["disp"][0] == pytest.approx(d2, rel=1e-12)
+
+
+def test_fused_equals_split_to_the_bit():
+    rng = np.random.default_rng(1)
+    a = _arrays(7)
+    b = _arrays(7)
+    for d in (a, b):
+        d["x"][:] = rng.uniform(size=(7, 3)) if d is a else a["x"]
+        d["f"][:] = 1e-6
+        d["t"][:] = 1e-13
+    for s in range(50):
+        _first(a, 1e-5, fused=s > 0)
+        _first(b, 1e-5)
+        _second(b, 1e-5)
+    _second(a, 1e-5)
+    for k in ("x", "v", "w"):
+        np.testing.assert_array_equal(a[k], b[k])
+
+
+def _spring(a, k, rest):
+    """Linear spring between particles 0 and 1 along x."""
+    s = a["x"][1, 0] - a["x"][0, 0] - rest
+    a["f"][:] = 0.0
+    a["f"][0, 0] = k * s
+    a["f"][1, 0] = -k * s
+
+
+@pytest.mark.parametrize("wdt", [0.05, 0.2])
+def test_harmonic_pair_energy_over_a_period(wdt):
+    """A pair of masses m on a spring k, no gravity: omega^2 = 2 k / m. Velocity Verlet
+    conserves E~ = E - lam k s^2 / 2 exactly, lam = (omega dt)^2 / 4 (s: spring extension), so
+    E(t) stays in [E~, E~ / (1 - lam)]; released at rest (E = E~ / (1 - lam)) its relative
+    deviation is at most lam and reaches it where s = 0. The discrete period is 2 pi / Omega
+    with cos(Omega dt) = 1 - 2 lam."""
+    m, k, rest = 2.0e-6, 50.0, 1e-3
+    omega = math.sqrt(2 * k / m)
+    dt = wdt / omega
+    a = _arrays(2, m=m)
+    a["x"][1, 0] = rest + 1e-5
+    _spring(a, k, rest)
+    lam = (omega * dt) ** 2 / 4
+
+    def energies():
+        s = a["x"][1, 0] - a["x"][0, 0] - rest
+        e = 0.5 * m * np.sum(a["v"] ** 2) + 0.5 * k * s * s
+        return e, e - lam * 0.5 * k * s * s
+
+    e0, mod0 = energies()
+    period = 2 * math.pi / (math.acos(1 - 2 * lam) / dt)
+    n = int(round(period / dt))
+    dev = 0.0
+    zero = np.zeros(3)
+    for _ in range(n):
+        _first(a, dt, g=zero)
+        _spring(a, k, rest)
+        _second(a, dt, g=zero)
+        e, mod = energies()
+        dev = max(dev, abs(e - e0) / e0)
+        assert mod == pytest.approx(mod0, rel=1e-10)     # exact invariant, round-off only
+    assert dev <= lam * (1 + 1e-9)
+    # the band is reached within a period: at the step nearest s = 0, |s| <~ |ds/dt| dt / 2,
+    # so dev = lam - (1 - lam) lam k s^2 / (2 E~) >~ lam (1 - lam) (>= 0.99 lam here; 0.9 leaves
+    # room for the approximations)
+    assert dev >= 0.9 * lam
+    # after the whole number of steps nearest one discrete period, s is back near its start:
+    # off by at most half a step in phase, |dE/E| <= lam sin^2(Omega dt / 2) <= lam (omega dt)^2
+    assert abs(energies()[0] - e0) / e0 <= lam * (omega * dt) ** 2

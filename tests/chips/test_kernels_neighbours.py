@@ -1,0 +1,69 @@
+"""Cell-list neighbour search (chips.kernels.neighbours) against brute force over all pairs:
+the list must hold exactly the pairs with |x_i - x_j| < r_i + r_j + skin (module docstring of
+the kernel), each once (half list) or in both rows (full list)."""
+import numpy as np
+import pytest
+
+from chips.kernels import neighbours as kn
+
+
+def _cloud(n=300, seed=3):
+    """Polydisperse spheres in a flat box (uneven cell occupancy, empty cells, clipped edges)."""
+    rng = np.random.default_rng(seed)
+    x = rng.uniform([0.0, 0.0, 0.0], [4e-3, 3e-3, 1e-3], size=(n, 3))
+    r = rng.uniform(0.05e-3, 0.2e-3, size=n)
+    return x, r
+
+
+def _brute(x, r, skin):
+    d = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
+    cut = r[:, None] + r[None, :] + skin
+    i, j = np.nonzero((d < cut) & ~np.eye(x.shape[0], dtype=bool))
+    return {(a, b) for a, b in zip(i.tolist(), j.tolist())}
+
+
+def _listed(perm, rowptr, nbr):
+    """The listed (row, partner) pairs in the input numbering."""
+    out = []
+    for i in range(rowptr.size - 1):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            out.append((int(perm[i]), int(perm[nbr[k]])))
+    return out
+
+
+@pytest.mark.parametrize("skin", [0.0, 0.05e-3])
+@pytest.mark.parametrize("cell_factor", [1.0, 3.0])
+def test_full_list_equals_brute_force(skin, cell_factor):
+    x, r = _cloud()
+    cell = cell_factor * (2 * r.max() + skin)
+    perm, rowptr, nbr = kn.sorted_list(x, r, skin, cell, False)
+    got = _listed(perm, rowptr, nbr)
+    assert len(got) == len(set(got))            # no slot listed twice
+    assert set(got) == _brute(x, r, skin)
+
+
+@pytest.mark.parametrize("skin", [0.0, 0.05e-3])
+def test_half_list_holds_each_pair_once(skin):
+    x, r = _cloud(seed=4)
+    perm, rowptr, nbr = kn.sorted_list(x, r, skin, 2 * r.max() + skin, True)
+    got = _listed(perm, rowptr, nbr)
+    unordered = [tuple(sorted(p)) for p in got]
+    assert len(unordered) == len(set(unordered))
+    assert {tuple(sorted(p)) for p in _brute(x, r, skin)} == set(unordered)
+    # rows hold only later partners (in the sorted order: j > i)
+    for i in range(rowptr.size - 1):
+        assert np.all(nbr[rowptr[i]:rowptr[i + 1]] > i)
+
+
+def test_sorted_by_cell_and_capped_grid():
+    """The particles come out sorted by cell; a grid over the cap on cells (a far outlier)
+    is coarsened and still lists every pair."""
+    x, r = _cloud(n=120, seed=5)
+    x[0] = [1.0, 1.0, 1.0]      # 1 m away: ~1e13 cells of 0.4 mm
+    perm, rowptr, nbr = kn.sorted_list(x, r, 0.0, 2 * r.max(), False)
+    assert set(_listed(perm, rowptr, nbr)) == _brute(x, r, 0.0)
+    lo, inv_cell, dims = kn.build_cells(x, 2 * r.max())
+    assert np.prod(dims) <= 1 << 24
+    keys = np.empty(x.shape[0], dtype=np.int64)
+    kn.cell_keys(x[perm], lo[0], lo[1], lo[2], inv_cell, *(int(d) for d in dims), keys)
+    assert np.all(np.diff(keys) >= 0)
