@@ -5,8 +5,9 @@
     python benchmarks/dem_box_settle.py --nx 10 --ny 10 --nz 5 --settle 3000 --dense 2000  # quick
 
 For each thread count (1 and 2 by default) it runs our solver (numba threads) and the LIGGGHTS
-deck ../shared/bench/liggghts/in.box_settle (MPI ranks, when `liggghts` is installed) one after
-the other, `--repeat` times alternating, and prints the particle-steps/s of both per phase
+deck (MPI ranks, when `liggghts` is installed; $RPUD_LIGGGHTS_DECK, else
+../shared/bench/liggghts/in.box_settle beside the repository) one after the other, `--repeat`
+times alternating, and prints the particle-steps/s of both per phase
 (medians), their ratio, and the physics cross-check: final zmax (highest centre) and kinetic
 energy (translational + rotational) of both. The machine may be shared: only the ratios of runs
 taken side by side mean something.
@@ -28,10 +29,24 @@ import numpy as np
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-DECK = Path(os.environ.get("RPUD_LIGGGHTS_DECK",
-                           HERE.parent.parent / "shared" / "bench" / "liggghts" / "in.box_settle"))
-if not DECK.exists():
-    DECK = Path("/work/shared/bench/liggghts/in.box_settle")
+#: the LIGGGHTS deck beside the repository: ../shared/bench/liggghts/in.box_settle from the
+#: repository root (override with the environment variable RPUD_LIGGGHTS_DECK)
+DECK_ENV = "RPUD_LIGGGHTS_DECK"
+DECK_DEFAULT = HERE.parent.parent / "shared" / "bench" / "liggghts" / "in.box_settle"
+
+
+def liggghts_deck() -> Path:
+    """The deck: $RPUD_LIGGGHTS_DECK if set, else the path beside the repository; a clear
+    error naming both when the one in use does not exist."""
+    env = os.environ.get(DECK_ENV)
+    deck = Path(env) if env else DECK_DEFAULT
+    if not deck.is_file():
+        where = "missing" if env else "unset"
+        beside = "exists" if DECK_DEFAULT.is_file() else "missing"
+        raise SystemExit(f"LIGGGHTS deck not found: {DECK_ENV} = {env or ''!r} ({where}); "
+                         f"beside the repository: {DECK_DEFAULT} ({beside}); set {DECK_ENV} "
+                         "to the deck in.box_settle, or run with --no-liggghts")
+    return deck
 
 
 def run_ours(nx, ny, nz, settle, dense, threads, rolling):
@@ -64,7 +79,8 @@ def run_liggghts(nx, ny, nz, settle, dense, ranks, rolling):
             cmd.append("--allow-run-as-root")
         # the deck itself plus one line at the end: dump the final positions (bed profile)
         deck = Path(tmp) / "in.box_settle"
-        deck.write_text(DECK.read_text() + "\nwrite_dump all custom final.dump id x y z\n")
+        deck.write_text(liggghts_deck().read_text()
+                        + "\nwrite_dump all custom final.dump id x y z\n")
         cmd += [exe, "-in", str(deck), "-log", f"{tmp}/log", "-screen", "none",
                 "-var", "nx", str(nx), "-var", "ny", str(ny), "-var", "nz", str(nz),
                 "-var", "nsettle", str(settle), "-var", "ndense", str(dense),
