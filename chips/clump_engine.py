@@ -78,12 +78,8 @@ class ClumpSimulation(Simulation):
         self._off = self.offsets_id
         super().__init__(x, radius, material, materials, ptab, v=v, w=self.omega[self.owner_id],
                          **kw)
-        # contact effective mass: each sphere's share of its body's mass, by sphere volume
-        # (module docstring)
-        r3 = np.asarray(radius, dtype=np.float64) ** 3
-        tot = np.zeros(self.nb)
-        np.add.at(tot, self.owner_id, r3)
-        share_id = self.bmass[self.owner_id] * r3 / tot[self.owner_id]
+        # contact effective mass: each sphere's share of its body's mass (module docstring)
+        share_id = sphere_share_mass(self.bmass, self.owner_id, radius)
         self.m = share_id[self.ids].copy()
         self.inv_m = 1.0 / self.m
         self.compute_forces()

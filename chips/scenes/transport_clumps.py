@@ -33,7 +33,7 @@ from .. import clumps as C
 from .. import metrics as M
 from .. import packing as PK
 from .. import psd as P
-from ..clump_engine import ClumpSimulation
+from ..clump_engine import ClumpSimulation, sphere_share_mass
 from ..engine import Watchdog
 from . import transport as T
 
@@ -80,10 +80,7 @@ def _sim(params, world, ch: Charge, motion, gravity, dt, scale, measured=True):
 
 def _time_step(params, world, ch):
     """Limits with each sphere's share of its body's mass (the contact mass of the engine)."""
-    r3 = ch.radius ** 3
-    tot = np.zeros(ch.nb)
-    np.add.at(tot, ch.owner, r3)
-    m = ch.mass[ch.owner] * r3 / tot[ch.owner]
+    m = sphere_share_mass(ch.mass, ch.owner, ch.radius)
     import dataclasses
     from ..timestep import rayleigh_time, time_step_limits
     lim = time_step_limits(ch.radius, m, np.zeros(ch.radius.size, int), world.materials,
