@@ -23,9 +23,11 @@ The kernels on the packed geometry (frames, contacts, signed distance) are in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
+
+from rpud.fields import check, param
 
 from .kernels import auger as ka
 
@@ -39,59 +41,30 @@ _TWO_PI = 2.0 * math.pi
 class AugerGeometry:
     """Analytic auger (SI units; tool frame). See the module docstring for the solid."""
 
-    shaft_diameter: float = field(default=1.0e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 0.5, "doc": "shaft (core) diameter",
-        "source": "DESIGN.md s6"})
-    outer_diameter: float = field(default=3.0e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 0.5, "doc": "outer diameter of the flight",
-        "source": "DESIGN.md s6"})
-    flight_thickness: float = field(default=0.25e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 0.5,
-        "doc": "flight thickness measured along the axis", "source": "DESIGN.md s6"})
-    lift_angle_deg: float = field(default=20.0, metadata={
-        "unit": "deg", "gt": 0.0, "lt": 90.0,
-        "doc": "lift (helix) angle at the OUTER radius: pitch = pi D tan(alpha)",
-        "source": "DESIGN.md s6"})
-    flute_length: float = field(default=12.0e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 10.0,
-        "doc": "axial length of the flight (it spans z_bottom .. z_bottom + flute_length)",
-        "source": "DESIGN.md s6"})
-    z_bottom: float = field(default=0.0, metadata={
-        "unit": "m", "ge": -10.0, "le": 10.0,
-        "doc": "tool-frame z of the flute bottom (start of the flight, top of the tip)",
-        "source": "assumption"})
-    handedness: int = field(default=1, metadata={
-        "unit": "1", "ge": -1, "le": 1,
-        "doc": "+1 right-handed (z rises with +theta), -1 left-handed",
-        "source": "assumption"})
-    tip_length: float = field(default=0.0, metadata={
-        "unit": "m", "ge": 0.0, "le": 0.5,
-        "doc": "length of the conical tip below z_bottom (base radius = outer radius); "
-               "0 = flat end (disc of the outer radius at z_bottom)",
-        "source": "assumption"})
+    shaft_diameter: float = param(1.0e-3, "m", "shaft (core) diameter", "DESIGN.md s6",
+                                  gt=0.0, le=0.5)
+    outer_diameter: float = param(3.0e-3, "m", "outer diameter of the flight", "DESIGN.md s6",
+                                  gt=0.0, le=0.5)
+    flight_thickness: float = param(0.25e-3, "m", "flight thickness measured along the axis",
+                                    "DESIGN.md s6", gt=0.0, le=0.5)
+    lift_angle_deg: float = param(20.0, "deg", "lift (helix) angle at the OUTER radius: pitch "
+                                  "= pi D tan(alpha)", "DESIGN.md s6", gt=0.0, lt=90.0)
+    flute_length: float = param(12.0e-3, "m", "axial length of the flight (it spans z_bottom "
+                                ".. z_bottom + flute_length)", "DESIGN.md s6", gt=0.0, le=10.0)
+    z_bottom: float = param(0.0, "m", "tool-frame z of the flute bottom (start of the flight, "
+                            "top of the tip)", ge=-10.0, le=10.0)
+    handedness: int = param(1, "1", "+1 right-handed (z rises with +theta), -1 left-handed",
+                            choices=(-1, 1))
+    tip_length: float = param(0.0, "m", "length of the conical tip below z_bottom (base radius "
+                              "= outer radius); 0 = flat end (disc of the outer radius at "
+                              "z_bottom)", ge=0.0, le=0.5)
 
     def __post_init__(self):
         for f in fields(self):
             v = getattr(self, f.name)
-            unit = f.metadata.get("unit", "")
             if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
                 raise ValueError(f"{f.name} = {v!r}: not a number; allowed: a finite number")
-            if not math.isfinite(v):
-                raise ValueError(f"{f.name} = {v} {unit}: not finite; allowed: a finite number")
-            lo = f.metadata.get("gt", f.metadata.get("ge"))
-            hi = f.metadata.get("lt", f.metadata.get("le"))
-            bad = (("gt" in f.metadata and not v > f.metadata["gt"])
-                   or ("ge" in f.metadata and not v >= f.metadata["ge"])
-                   or ("lt" in f.metadata and not v < f.metadata["lt"])
-                   or ("le" in f.metadata and not v <= f.metadata["le"]))
-            if bad:
-                lb = "(" if "gt" in f.metadata else "["
-                rb = ")" if "lt" in f.metadata else "]"
-                raise ValueError(f"{f.name} = {v} {unit}: out of range; allowed: "
-                                 f"{lb}{lo}, {hi}{rb} {unit}")
-        if self.handedness not in (-1, 1):
-            raise ValueError(f"handedness = {self.handedness}: must be +1 (right-handed) or -1 "
-                             "(left-handed); allowed: {-1, +1}")
+        check(self)
         if not self.outer_diameter > self.shaft_diameter:
             raise ValueError(f"outer_diameter = {self.outer_diameter} m: the flight must stand "
                              f"out of the shaft; allowed: > shaft_diameter = "

@@ -11,39 +11,32 @@ combined (min) with the contact limits.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+
+from rpud.fields import check, param
 
 from .kernels.bonds import B_KN, B_KS, B_RBAR, B_SIGC, B_TAUC, N_BPAR, N_STATE
 
 
 @dataclass(frozen=True)
 class BondParams:
-    """Parallel-bond properties (DESIGN.md s6)."""
+    """Parallel-bond properties (DESIGN.md s6); bounds checked by `rpud.fields.check`."""
 
-    normal_stiffness: float = field(default=1e9, metadata={
-        "unit": "N/m^3", "gt": 0.0, "le": 1e18, "doc": "normal stiffness per area kn_bar",
-        "source": "DESIGN.md s6"})
-    shear_stiffness: float = field(default=1e9, metadata={
-        "unit": "N/m^3", "gt": 0.0, "le": 1e18, "doc": "shear stiffness per area ks_bar",
-        "source": "DESIGN.md s6"})
-    normal_strength: float = field(default=1e5, metadata={
-        "unit": "Pa", "gt": 0.0, "le": 1e10, "doc": "critical normal (tensile) stress sigma_c",
-        "source": "DESIGN.md s6"})
-    shear_strength: float = field(default=1e5, metadata={
-        "unit": "Pa", "gt": 0.0, "le": 1e10, "doc": "critical shear stress tau_c",
-        "source": "DESIGN.md s6"})
-    scale: float = field(default=0.8, metadata={
-        "unit": "1", "gt": 0.0, "le": 1.0, "doc": "bonded-disk radius / smaller sphere radius"
-        " (lambda)", "source": "DESIGN.md s6"})
+    normal_stiffness: float = param(1e9, "N/m^3", "normal stiffness per area kn_bar",
+                                    "DESIGN.md s6", gt=0.0, le=1e18)
+    shear_stiffness: float = param(1e9, "N/m^3", "shear stiffness per area ks_bar",
+                                   "DESIGN.md s6", gt=0.0, le=1e18)
+    normal_strength: float = param(1e5, "Pa", "critical normal (tensile) stress sigma_c",
+                                   "DESIGN.md s6", gt=0.0, le=1e10)
+    shear_strength: float = param(1e5, "Pa", "critical shear stress tau_c", "DESIGN.md s6",
+                                  gt=0.0, le=1e10)
+    scale: float = param(0.8, "1", "bonded-disk radius / smaller sphere radius (lambda)",
+                         "DESIGN.md s6", gt=0.0, le=1.0)
 
     def __post_init__(self):
-        for key, hi in (("normal_stiffness", 1e18), ("shear_stiffness", 1e18),
-                        ("normal_strength", 1e10), ("shear_strength", 1e10), ("scale", 1.0)):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and 0.0 < v <= hi):
-                raise ValueError(f"{key} = {v}: allowed: (0, {hi:g}]")
+        check(self)
 
 
 def bond_table(bi, bj, radius, params: BondParams) -> np.ndarray:

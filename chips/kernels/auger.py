@@ -122,36 +122,19 @@ def _rim_interior(rp, thp, zp, zb, b, t, Phi):
 def _flight_closest(xp, yp, zp, rp, thp, g, cut2):
     """Closest point of the flight's exposed surface (right-handed frame), among points with
     squared distance < cut2. Returns (d2, cx, cy, cz, surface_id); surface_id -1 if none."""
-    rs = g[G_RS]
-    ro = g[G_RO]
-    t = g[G_T]
-    b = g[G_B]
-    zb = g[G_ZB]
-    Phi = g[G_PHI]
-    best = cut2
-    cx = 0.0
-    cy = 0.0
-    cz = 0.0
-    sid = -1
+    rs, ro, t, b, zb, Phi = g[G_RS], g[G_RO], g[G_T], g[G_B], g[G_ZB], g[G_PHI]
+    best, cx, cy, cz, sid = cut2, 0.0, 0.0, 0.0, -1
     cut = math.sqrt(cut2)
     # end caps (own their edges); cheap reject on the axial distance to the cap
     if zb - cut < zp < zb + t + cut:
         d2, x1, y1, z1 = _cap_closest(xp, yp, zp, 1.0, 0.0, zb, rs, ro, t)
         if d2 < best:
-            best = d2
-            cx = x1
-            cy = y1
-            cz = z1
-            sid = SURF_CAP
+            best, cx, cy, cz, sid = d2, x1, y1, z1, SURF_CAP
     ze = zb + b * Phi
     if ze - cut < zp < ze + t + cut:
         d2, x1, y1, z1 = _cap_closest(xp, yp, zp, g[G_CPHI], g[G_SPHI], ze, rs, ro, t)
         if d2 < best:
-            best = d2
-            cx = x1
-            cy = y1
-            cz = z1
-            sid = SURF_CAP
+            best, cx, cy, cz, sid = d2, x1, y1, z1, SURF_CAP
     # rim interior
     if (rp - ro) ** 2 < best and _rim_interior(rp, thp, zp, zb, b, t, Phi):
         best = (rp - ro) ** 2
@@ -265,6 +248,18 @@ def _face_normal(cx, cy, rho, b, up):
 
 
 @njit
+def _meridian(x, y, h):
+    """The point in the right-handed frame (y' = h y): (y', r_p, theta_p, e_r), e_r the radial
+    unit vector (x, y') / r_p (e_x on the axis)."""
+    yp = h * y
+    rp = math.sqrt(x * x + yp * yp)
+    thp = math.atan2(yp, x)
+    if rp > 0.0:
+        return yp, rp, thp, x / rp, yp / rp
+    return yp, rp, thp, 1.0, 0.0
+
+
+@njit
 def auger_contacts(x, y, z, radius, g, out):
     """Contacts of the sphere (centre (x, y, z) IN THE TOOL FRAME, radius) with the auger.
 
@@ -277,18 +272,10 @@ def auger_contacts(x, y, z, radius, g, out):
     rs = g[G_RS]
     ro = g[G_RO]
     zb = g[G_ZB]
-    yp = h * y
-    rp = math.sqrt(x * x + yp * yp)
-    thp = math.atan2(yp, x)
+    yp, rp, thp, ex, ey = _meridian(x, y, h)
     n = 0
     # --- shaft (lateral surface; its bottom is covered by the tip) ---
     if z >= zb and rp - rs < radius:
-        if rp > 0.0:
-            ex = x / rp
-            ey = yp / rp
-        else:
-            ex = 1.0
-            ey = 0.0
         out[n, 0] = radius - (rp - rs)
         out[n, 1] = ex
         out[n, 2] = h * ey
@@ -339,12 +326,6 @@ def auger_contacts(x, y, z, radius, g, out):
         d = math.sqrt(d2)
         sd = -d if inside else d
         if sd < radius:
-            if rp > 0.0:
-                ex = x / rp
-                ey = yp / rp
-            else:
-                ex = 1.0
-                ey = 0.0
             sgn = -1.0 if inside else 1.0
             nr, nzz, _ = _unit(sgn * (rp - cr), sgn * (z - czt), 0.0, nr0, nz0, 0.0)
             out[n, 0] = radius - sd
@@ -370,15 +351,7 @@ def auger_distance(x, y, z, g):
     h = g[G_H]
     rs = g[G_RS]
     zb = g[G_ZB]
-    yp = h * y
-    rp = math.sqrt(x * x + yp * yp)
-    thp = math.atan2(yp, x)
-    if rp > 0.0:
-        ex = x / rp
-        ey = yp / rp
-    else:
-        ex = 1.0
-        ey = 0.0
+    yp, rp, thp, ex, ey = _meridian(x, y, h)
     # shaft solid {r <= R_s, z >= z_b}
     dr = rp - rs
     dz = zb - z
@@ -444,15 +417,8 @@ def closest_on_feature(x, y, z, g, feature):
     4 both end caps; 5 tip surface (top disc and cone side). For tests and diagnostics.
     Returns (unsigned distance, cx, cy, cz)."""
     h = g[G_H]
-    rs = g[G_RS]
-    ro = g[G_RO]
-    t = g[G_T]
-    b = g[G_B]
-    zb = g[G_ZB]
-    Phi = g[G_PHI]
-    yp = h * y
-    rp = math.sqrt(x * x + yp * yp)
-    thp = math.atan2(yp, x)
+    rs, ro, t, b, zb, Phi = g[G_RS], g[G_RO], g[G_T], g[G_B], g[G_ZB], g[G_PHI]
+    yp, rp, thp, _, _ = _meridian(x, y, h)
     ex = math.cos(thp)
     ey = math.sin(thp)
     d2 = BIG
@@ -492,20 +458,14 @@ def closest_on_feature(x, y, z, g, feature):
             d2c, x1, y1, z1 = _cap_closest(x, yp, z, math.cos(phc), math.sin(phc), zc0, ro, ro,
                                            t)
             if d2c < d2:
-                d2 = d2c
-                cx = x1
-                cy = y1
-                cz = z1
+                d2, cx, cy, cz = d2c, x1, y1, z1
     elif feature == FEATURE_CAPS:
         for end in range(2):
             phc = 0.0 if end == 0 else Phi
             d2c, x1, y1, z1 = _cap_closest(x, yp, z, math.cos(phc), math.sin(phc),
                                            zb + b * phc, rs, ro, t)
             if d2c < d2:
-                d2 = d2c
-                cx = x1
-                cy = y1
-                cz = z1
+                d2, cx, cy, cz = d2c, x1, y1, z1
     else:
         d2, cr, czt, inside, nr0, nz0 = _tip_closest(rp, z, g)
         cx = cr * ex

@@ -190,6 +190,17 @@ def add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2, c0, c1, c2, M0, M1, M2):
             tx - (ri * c0 + M0), ty - (ri * c1 + M1), tz - (ri * c2 + M2))
 
 
+@njit_inline
+def add_row(f, t, i, fx, fy, fz, tx, ty, tz):
+    """f[i] += (fx, fy, fz), t[i] += (tx, ty, tz)."""
+    f[i, 0] += fx
+    f[i, 1] += fy
+    f[i, 2] += fz
+    t[i, 0] += tx
+    t[i, 1] += ty
+    t[i, 2] += tz
+
+
 @njit
 def clear_history(hist, k):
     if (hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0 or hist[k, 3] != 0.0
@@ -206,12 +217,7 @@ def pair_forces_full(x, v, w, r, m, mat, rowptr, nbr, hist, ptab, rolling, dt, f
     n = x.shape[0]
     for i in prange(n):
         ri = r[i]
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
+        fx = fy = fz = tx = ty = tz = 0.0
         for k in range(rowptr[i], rowptr[i + 1]):
             on, F0, F1, F2, c0, c1, c2, M0, M1, M2 = pair_contact(
                 i, nbr[k], k, x, v, w, r, m, mat, hist, ptab, rolling, dt)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import pjit, prange
-from .contact import add_to_i, pair_contact
+from .contact import add_row, add_to_i, pair_contact
 from .walls import wall_row
 
 
@@ -57,12 +57,7 @@ def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinde
                 gt[q, d] = 0.0
         for i in range(lo, hi):
             ri = r[i]
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            tx = 0.0
-            ty = 0.0
-            tz = 0.0
+            fx = fy = fz = tx = ty = tz = 0.0
             for k in range(rowptr[i], rowptr[i + 1]):
                 j = nbr[k]
                 on, F0, F1, F2, c0, c1, c2, M0, M1, M2 = pair_contact(
@@ -92,22 +87,12 @@ def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinde
                     gt[q, 0] += M0 - rj * c0
                     gt[q, 1] += M1 - rj * c1
                     gt[q, 2] += M2 - rj * c2
-            f[i, 0] += fx
-            f[i, 1] += fy
-            f[i, 2] += fz
-            t[i, 0] += tx
-            t[i, 1] += ty
-            t[i, 2] += tz
+            add_row(f, t, i, fx, fy, fz, tx, ty, tz)
             # static walls of row i (planes, cylinders)
             if wrowptr[i + 1] > wrowptr[i]:
                 fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
                                                   ptab, rolling, dt, wrowptr, wnbr, whist)
-                f[i, 0] += fx
-                f[i, 1] += fy
-                f[i, 2] += fz
-                t[i, 0] += tx
-                t[i, 1] += ty
-                t[i, 2] += tz
+                add_row(f, t, i, fx, fy, fz, tx, ty, tz)
     for c in range(nb):
         hi = bounds[c + 1]
         for q in range(goff[c + 1] - goff[c]):

@@ -45,15 +45,7 @@ def _face_f(u, rp, w, b, rlo, rhi):
 @njit
 def _face_G(u, rp, w, b, rlo, rhi):
     """Squared distance G(u) with the best rho, and that rho."""
-    cu = math.cos(u)
-    su = math.sin(u)
-    c = rp * cu
-    rho = c
-    if rho > rhi:
-        rho = rhi
-    elif rho < rlo:
-        rho = rlo
-    return (rho - c) ** 2 + (rp * su) ** 2 + (b * u - w) ** 2, rho
+    return _G_cs(u, math.cos(u), math.sin(u), rp, w, b, rlo, rhi)
 
 
 @njit

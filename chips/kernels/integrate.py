@@ -86,7 +86,10 @@ def kinetic_energy(v, w, m, inertia):
 def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_disp2):
     """`second_half` of one step fused with `first_half` of the next (one pass over memory).
     The two half kicks are applied one after the other, as in the unfused pair of kernels, so
-    the result is the same to the bit (the integrate kernels do not allow reassociation)."""
+    the result is the same to the bit (the integrate kernels do not allow reassociation).
+    It stays a kernel of its own: one kernel with a `pending` flag for both was tried and
+    changed the last bits of v and w of the unfused path (the compiler contracts the kick into
+    fused multiply-adds differently), so the fast preset's K_re moved."""
     n = x.shape[0]
     h = 0.5 * dt
     part = np.zeros(N_CHUNKS)

@@ -38,12 +38,15 @@ def _cell_of(x, i, lo0, lo1, lo2, inv_cell, n0, n1, n2):
 
 
 @pjit
-def count_neighbours(x, r, skin, cellstart, lo0, lo1, lo2, inv_cell, n0, n1, n2, half, counts):
-    """counts[i] = number of partners of i (x must be sorted by cell)."""
+def scan_neighbours(x, r, skin, cellstart, lo0, lo1, lo2, inv_cell, n0, n1, n2, half, fill,
+                    counts, rowptr, nbr):
+    """The pair search of every particle (x must be sorted by cell; partners in ascending j):
+    fill = False: counts[i] = number of partners of i; fill = True: the CSR partner array
+    nbr[rowptr[i]:rowptr[i+1]] (rowptr from the counts)."""
     n = x.shape[0]
     for i in prange(n):
         c0, c1, c2 = _cell_of(x, i, lo0, lo1, lo2, inv_cell, n0, n1, n2)
-        cnt = 0
+        k = rowptr[i] if fill else 0
         for z in range(max(c2 - 1, 0), min(c2 + 2, n2)):
             for y in range(max(c1 - 1, 0), min(c1 + 2, n1)):
                 base = (z * n1 + y) * n0
@@ -57,33 +60,11 @@ def count_neighbours(x, r, skin, cellstart, lo0, lo1, lo2, inv_cell, n0, n1, n2,
                     d2 = x[i, 2] - x[j, 2]
                     cut = r[i] + r[j] + skin
                     if d0 * d0 + d1 * d1 + d2 * d2 < cut * cut:
-                        cnt += 1
-        counts[i] = cnt
-
-
-@pjit
-def fill_neighbours(x, r, skin, cellstart, lo0, lo1, lo2, inv_cell, n0, n1, n2, half, rowptr,
-                    nbr):
-    """Fill the CSR partner array (same loop order as `count_neighbours`: ascending j)."""
-    n = x.shape[0]
-    for i in prange(n):
-        c0, c1, c2 = _cell_of(x, i, lo0, lo1, lo2, inv_cell, n0, n1, n2)
-        k = rowptr[i]
-        for z in range(max(c2 - 1, 0), min(c2 + 2, n2)):
-            for y in range(max(c1 - 1, 0), min(c1 + 2, n1)):
-                base = (z * n1 + y) * n0
-                a = cellstart[base + max(c0 - 1, 0)]
-                b = cellstart[base + min(c0 + 2, n0)]
-                for j in range(a, b):
-                    if j == i or (half and j < i):
-                        continue
-                    d0 = x[i, 0] - x[j, 0]
-                    d1 = x[i, 1] - x[j, 1]
-                    d2 = x[i, 2] - x[j, 2]
-                    cut = r[i] + r[j] + skin
-                    if d0 * d0 + d1 * d1 + d2 * d2 < cut * cut:
-                        nbr[k] = j
+                        if fill:
+                            nbr[k] = j
                         k += 1
+        if not fill:
+            counts[i] = k
 
 
 @pjit
@@ -144,11 +125,11 @@ def sorted_list(x: np.ndarray, r: np.ndarray, skin: float, cell: float, half: bo
     counts = np.empty(n, dtype=np.int64)
     args = (np.ascontiguousarray(x[perm]), np.ascontiguousarray(r[perm]), skin, cellstart,
             lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, half)
-    count_neighbours(*args, counts)
     rowptr = np.zeros(n + 1, dtype=np.int64)
+    scan_neighbours(*args, False, counts, rowptr, np.zeros(0, dtype=np.int32))
     np.cumsum(counts, out=rowptr[1:])
     nbr = np.empty(int(rowptr[-1]), dtype=np.int32)
-    fill_neighbours(*args, rowptr, nbr)
+    scan_neighbours(*args, True, counts, rowptr, nbr)
     return perm, rowptr, nbr
 
 

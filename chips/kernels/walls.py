@@ -25,7 +25,7 @@ import math
 from .._jit import njit, njit_inline, pjit, prange
 import numpy as np
 
-from .contact import add_to_i, clear_history, sphere_contact
+from .contact import add_row, add_to_i, clear_history, sphere_contact
 
 # plane rows: px py pz nx ny nz vx vy vz material
 PL_COLS = 10
@@ -137,12 +137,7 @@ def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowpt
     ri = r[i]
     mi = m[i]
     a = mat[i]
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    tx = 0.0
-    ty = 0.0
-    tz = 0.0
+    fx = fy = fz = tx = ty = tz = 0.0
     for k in range(wrowptr[i], wrowptr[i + 1]):
         delta, enx, eny, enz, vwx, vwy, vwz, wwz, wm = wall_geometry(
             planes, cylinders, wnbr[k], x[i, 0], x[i, 1], x[i, 2], ri)
@@ -170,9 +165,4 @@ def wall_forces(x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowpt
             continue
         fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab,
                                           rolling, dt, wrowptr, wnbr, whist)
-        f[i, 0] += fx
-        f[i, 1] += fy
-        f[i, 2] += fz
-        t[i, 0] += tx
-        t[i, 1] += ty
-        t[i, 2] += tz
+        add_row(f, t, i, fx, fy, fz, tx, ty, tz)
