@@ -89,6 +89,7 @@ def dispatch(args) -> int | None:
         if args.checkpoint_steps < 0:
             raise ValueError(f"--checkpoint-steps = {args.checkpoint_steps}: allowed: >= 0")
         params = _chips_params(args)
+        from chips import calibrate_repose as CR
         from chips import repose as RP
         from chips.scenes import repose as scene
         from chips.scenes.repose import DOMAINS
@@ -104,14 +105,14 @@ def dispatch(args) -> int | None:
             if not args.resume and f.exists():
                 f.unlink()
         args.out.parent.mkdir(parents=True, exist_ok=True)
-        res = scene.calibrate(params, sec, args.target, method=args.method,
-                              max_iter=args.max_iter, tol_deg=args.tol,
-                              bounds={"rolling": (0.0, args.rolling_max),
-                                      "static": (args.static_min, args.static_max)},
-                              progress=None if args.quiet else progress,
-                              log_path=log_path, checkpoint=ck_path,
-                              checkpoint_interval=args.checkpoint_steps, jobs=args.jobs,
-                              seeds=args.seeds)
+        res = CR.calibrate(params, sec, args.target, method=args.method,
+                           max_iter=args.max_iter, tol_deg=args.tol,
+                           bounds={"rolling": (0.0, args.rolling_max),
+                                   "static": (args.static_min, args.static_max)},
+                           progress=None if args.quiet else progress,
+                           log_path=log_path, checkpoint=ck_path,
+                           checkpoint_interval=args.checkpoint_steps, jobs=args.jobs,
+                           seeds=args.seeds)
     except (ValueError, ConfigError) as exc:
         print(f"rpud calibrate repose: {exc}", file=sys.stderr)
         return 2

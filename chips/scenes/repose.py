@@ -36,15 +36,25 @@ profile of the highest tops per bin of signed radius, a robust line on each flan
 height band, the mean of both sides with its uncertainty (docs/chips_particles.md s6); heights
 from the plate, or from the mean top of the glued layer. Measured angles and why they stay
 below 41.5 deg: docs/chips_transport.md s5.
+
+Checkpoint/resume of a pour (`pour(checkpoint=...)`): the pour is a state machine of engine runs
+(fill -> lift -> collapse -> done) whose state and engine are saved between two runs. The
+friction calibration that pours many heaps is the driver above this scene,
+`chips.calibrate_repose`.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from rpud.fields import check as _check   # the field leaf, under the names Repose uses
+from rpud.fields import param as _f
 
 from .. import clump_engine as CE
 from .. import clumps as C
@@ -55,7 +65,7 @@ from ..engine import Simulation, Watchdog
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import Interaction, pair_table
 from ..timestep import check_dt, rayleigh_time, time_step_limits
-from .transport import PSD_KINDS, Sink, _check, _f
+from .transport import PSD_KINDS, Sink
 
 SHAPES = ("spheres", "clumps")
 CLUMP_SHAPES = ("triangle", "line")
@@ -236,11 +246,40 @@ def _base(sec, rng, max_tries: int = 60):
     return xb, rad[:m].copy()
 
 
-def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolerance=None):
-    """An engine for the chips (and the glued base: fixed spheres after the chips in the input
-    order; spheres: held by a `transport.Sink` hook, clumps: frozen one-sphere bodies);
-    `state` = None (the inserted chips) or the positions (spheres: x; clumps: (com, quat)) the
-    new engine starts from, at rest."""
+def _hooks(ch: _Chips) -> list:
+    """The engine hooks of a pour: spheres on a glued base hold the base by a parking
+    `transport.Sink` (the base spheres come after the chips in the input order)."""
+    if ch.shape != "spheres" or not ch.nb_base:
+        return []
+    sink = Sink(ch.r.size + ch.nb_base)
+    sink.parked[ch.r.size:] = True
+    return [sink]
+
+
+def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolerance=None, *,
+                saved=None):
+    """The engine of a pour (every engine of the scene is built here): the chips and the glued
+    base (fixed spheres after the chips in the input order; spheres: held by the `_hooks`
+    sink, clumps: frozen one-sphere bodies). `state` = None (the inserted chips) or the
+    positions (spheres: x; clumps: (com, quat)) the new engine starts from, at rest.
+    `saved` = (engine state, rigid-body arrays) of a checkpoint (`_save`): the engine rebuilt
+    from it instead (state, tab, cylinders, overlap_tolerance unused)."""
+    if saved is not None:
+        sst, arrays = saved
+        if ch.shape == "spheres":
+            hooks = _hooks(ch)
+            sim = Simulation.from_state(sst, mats, threads=kw["threads"], augers=hooks)
+            for h in hooks:
+                h.rebuild(sim, None)
+        else:
+            sim = _ResumedClumps.from_state(sst, mats, threads=kw["threads"])
+            for k in _CLUMP_STATE:
+                a = arrays["clump" + k]
+                setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen"
+                                                     else a.dtype))
+            sim.nb = int(sim.com.shape[0])
+        sim.watchdog = kw["watchdog"]
+        return sim
     kw = dict(kw)
     if overlap_tolerance is not None:
         kw["overlap_tolerance"] = overlap_tolerance
@@ -249,11 +288,7 @@ def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolera
     if ch.shape == "spheres":
         x = ch.x if state is None else state[:ch.r.size]
         n = ch.r.size
-        hooks = []
-        if nbb:
-            sink = Sink(n + nbb)
-            sink.parked[n:] = True
-            hooks = [sink]
+        hooks = _hooks(ch)
         return Simulation(np.vstack([x, ch.xb]), np.concatenate([ch.r, ch.rb]),
                           np.zeros(n + nbb, int), mats, tab, cylinders=cylinders,
                           augers=hooks, **kw)
@@ -521,34 +556,16 @@ def _restore(path, key, ch, mats, kw):
     sst, meta = CK.load(path)
     if meta.get("scene") != "repose" or meta.get("pour_key") != key:
         return None
-    st = meta["pour"]
-    if ch.shape == "spheres":
-        hooks = []
-        if ch.nb_base:
-            sink = Sink(ch.r.size + ch.nb_base)
-            sink.parked[ch.r.size:] = True
-            hooks = [sink]
-        sim = Simulation.from_state(sst, mats, threads=kw["threads"], augers=hooks)
-        for h in hooks:
-            h.rebuild(sim, None)
-    else:
-        sim = _ResumedClumps.from_state(sst, mats, threads=kw["threads"])
-        for k in _CLUMP_STATE:
-            a = meta["arrays"]["clump" + k]
-            setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen"
-                                                 else a.dtype))
-        sim.nb = int(sim.com.shape[0])
-    sim.watchdog = kw["watchdog"]
-    return sim, st
+    sim = _simulation(ch, None, mats, None, kw, saved=(sst, meta["arrays"]))
+    return sim, meta["pour"]
 
 
 def run_key(params, sec: Repose) -> str:
     """Identity of a pour apart from the searched chip-chip frictions: a hash of everything
     else that decides it (the chips config section without the output/thread settings, and
-    the repose section). An evaluation log entry is reused only under the same key."""
-    import hashlib
-    import json
-    from dataclasses import asdict
+    the repose section). A pour's checkpoint (`_pour_key`, with the frictions) and an entry of
+    the calibration's evaluation log (`chips.calibrate_repose`) are reused only under the same
+    key."""
     p = asdict(params)
     for k in ("output_dir", "threads", "checkpoint_interval", "frame_interval",
               "series_interval", "scene"):
@@ -557,172 +574,3 @@ def run_key(params, sec: Repose) -> str:
     p["chip_chip"].pop("rolling_friction", None)
     p["repose_section"] = asdict(sec)
     return hashlib.sha256(json.dumps(p, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-def _log_entry(key, sec, mu_s, mu_r, seed, out) -> dict:
-    fit = out["fit"]
-    return {"run_key": key, "static_friction": float(mu_s), "rolling_friction": float(mu_r),
-            "seed": int(seed), "angle_deg": fit.angle_deg, "sigma_deg": fit.sigma_deg,
-            "left_deg": fit.left_deg, "right_deg": fit.right_deg,
-            "wall_s": out["summary"]["wall_s"], "shape": sec.shape}
-
-
-def _parallel_pour(job):
-    """One pour in a worker process of `calibrate(jobs > 1)`; returns its log entry. Progress
-    goes to stderr, tagged with the pour's frictions and seed."""
-    import sys
-    params, sec, cc, key, checkpoint, interval, verbose = job
-    tag = f"mu_s={cc.friction:.4g} mu_r={cc.rolling_friction:.4g} seed {params.seed}"
-    last = [-1.0]
-
-    def prog(frac, msg):
-        if verbose and frac - last[0] >= 0.01:
-            last[0] = frac
-            print(f"  [{frac * 100:5.1f} %] pour ({tag}): {msg}", file=sys.stderr, flush=True)
-
-    out = pour(params, sec, cc, progress=prog, checkpoint=checkpoint,
-               checkpoint_interval=interval)
-    return _log_entry(key, sec, cc.friction, cc.rolling_friction, params.seed, out)
-
-
-def evaluation_stats(angles, sigmas) -> tuple[float, float]:
-    """Angle and uncertainty of one calibration evaluation made of K pours (packings): the mean
-    angle, and sqrt(sum sigma_i^2 / K^2 + s^2 / K) - the fit errors of the mean plus the
-    standard error of the heap-to-heap scatter (s: sample standard deviation of the K angles;
-    K = 1: the pour's own fit)."""
-    a = np.asarray(angles, float)
-    sg = np.asarray(sigmas, float)
-    k = a.size
-    if k == 1:
-        return float(a[0]), float(sg[0])
-    return float(a.mean()), float(math.sqrt(np.sum(sg ** 2) / k ** 2 + a.var(ddof=1) / k))
-
-
-def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "rolling",
-              max_iter: int = 8, tol_deg: float = 0.5, bounds=None, progress=None,
-              log_path=None, checkpoint=None, checkpoint_interval: int = 20000,
-              jobs: int = 1, seeds: int = 1, executor=None):
-    """`chips.repose.calibrate` on DEM pours: response(mu_s, mu_r) pours a heap with those
-    chip-chip frictions (the same packing seeds every time, so the search sees the friction
-    and not the packing) and returns its angle and uncertainty.
-
-    seeds K > 1: an evaluation is K pours with the packing seeds chips.seed, +1, ..., +K-1, its
-    angle their mean, its uncertainty `evaluation_stats` (the heap-to-heap scatter counted: it
-    is larger than one fit's error, docs/chips_transport.md s5).
-
-    Resume: with `log_path` every finished pour is appended to that JSON-lines file (run key,
-    mu_s, mu_r, seed, angle, sigma, wall time); a later call with the same file and the same
-    run key (`run_key`: every other setting equal) takes finished pours from it instead of
-    pouring again. The pours are deterministic for a seed and the search is a deterministic
-    function of its evaluations, so an interrupted calibration continues where it stopped and
-    ends with the same result. With `checkpoint` (a .npz path) each pour also checkpoints
-    itself every `checkpoint_interval` steps (`pour`), so the pour that was interrupted
-    continues from its last checkpoint too.
-
-    jobs > 1: the pours known to be needed are poured at the same time in `jobs` processes:
-    first the 2K pours of both bracket ends (`chips.repose.bracket_ends`; the 1-D methods pour
-    both ends first whatever they give), then the K pours of each evaluation. Each of these
-    pours checkpoints into its own file CHECKPOINT.<hash of its frictions and seed>.npz (a
-    resumed search that pours it alone continues from that file). The search itself is
-    unchanged, and so is its result. `executor`: a concurrent.futures executor to use instead
-    (default: processes, spawned)."""
-    import hashlib
-    import json
-    from pathlib import Path
-    for name, val in (("jobs", jobs), ("seeds", seeds)):
-        if not (isinstance(val, (int, np.integer)) and val >= 1):
-            raise ValueError(f"{name} = {val!r}: allowed: integer >= 1")
-    cc = params.chip_chip
-    key = run_key(params, sec)
-    seed_list = [int(params.seed) + i for i in range(seeds)]
-
-    def pk(mu_s, mu_r, seed):
-        return repr(float(mu_s)), repr(float(mu_r)), int(seed)
-
-    done = {}
-    if log_path is not None:
-        log_path = Path(log_path)
-        if log_path.exists():
-            for line in log_path.read_text().splitlines():
-                if not line.strip():
-                    continue
-                e = json.loads(line)
-                if e.get("run_key") == key:
-                    done[pk(e["static_friction"], e["rolling_friction"],
-                            e.get("seed", params.seed))] = e
-    from_log = set(done)
-    used_log = set()
-    n_poured = [0]
-
-    def record(p, e):
-        if log_path is not None:
-            log_path.parent.mkdir(parents=True, exist_ok=True)
-            with open(log_path, "a") as fh:
-                fh.write(json.dumps(e) + "\n")
-        done[p] = e
-        n_poured[0] += 1
-
-    def own_checkpoint(p):
-        if checkpoint is None:
-            return None
-        h = hashlib.sha1(repr(p).encode()).hexdigest()[:10]
-        return Path(checkpoint).with_suffix(f".{h}.npz")
-
-    def pour_all(points):
-        """Pour the missing ones of `points` ((mu_s, mu_r, seed) each)."""
-        todo = [pk(*p) for p in points if pk(*p) not in done]
-        if jobs > 1 and len(todo) > 1:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-            if progress is not None:
-                progress(min(1.0, n_poured[0] / (max_iter * seeds)),
-                         f"{len(todo)} pours in {min(jobs, len(todo))} processes: "
-                         + ", ".join(f"(mu_s={float(a):.4g} mu_r={float(b):.4g} seed {s})"
-                                     for a, b, s in todo))
-            work = [(replace(params, seed=s), sec,
-                     replace(cc, friction=float(a), rolling_friction=float(b)), key,
-                     own_checkpoint((a, b, s)), checkpoint_interval, progress is not None)
-                    for a, b, s in todo]
-            ex = executor or ProcessPoolExecutor(
-                max_workers=min(jobs, len(todo)), mp_context=multiprocessing.get_context("spawn"))
-            try:
-                for p, e in zip(todo, ex.map(_parallel_pour, work)):
-                    record(p, e)
-            finally:
-                if executor is None:
-                    ex.shutdown()
-            return
-        for a, b, s in todo:
-            i = n_poured[0]
-
-            def pour_progress(frac, msg, a=a, b=b, s=s, i=i):
-                progress(min(1.0, (i + frac) / (max_iter * seeds)), f"pour {i + 1} "
-                         f"(mu_s={float(a):.4g} mu_r={float(b):.4g} seed {s}): {msg}")
-
-            own = own_checkpoint((a, b, s))
-            out = pour(replace(params, seed=s), sec,
-                       replace(cc, friction=float(a), rolling_friction=float(b)),
-                       progress=pour_progress if progress is not None else None,
-                       checkpoint=own if own is not None and own.exists() else checkpoint,
-                       checkpoint_interval=checkpoint_interval)
-            record((a, b, s), _log_entry(key, sec, a, b, s, out))
-
-    if jobs > 1:
-        pour_all([(a, b, s) for a, b in RP.bracket_ends(method, bounds, cc.friction,
-                                                        cc.rolling_friction)
-                  for s in seed_list])
-
-    def response(mu_s, mu_r):
-        pts = [pk(mu_s, mu_r, s) for s in seed_list]
-        pour_all(pts)
-        used_log.update(p for p in pts if p in from_log)
-        es = [done[p] for p in pts]
-        return evaluation_stats([e["angle_deg"] for e in es], [e["sigma_deg"] for e in es])
-
-    res = RP.calibrate(response, target_deg, method=method, bounds=bounds,
-                       static_friction=cc.friction, rolling_friction=cc.rolling_friction,
-                       max_iter=max_iter, tol_deg=tol_deg, progress=progress)
-    if used_log:
-        res = replace(res, message=f"{res.message} ({len(used_log)} of "
-                      f"{res.n_evals * seeds} pours taken from {log_path})")
-    return res

@@ -6,7 +6,9 @@ import tomllib
 import numpy as np
 import pytest
 
+from chips import calibrate_repose as CR
 from chips import repose as RP
+from chips.params import Repose
 
 RP_R = 0.25e-3  # particle radius
 
@@ -149,11 +151,10 @@ def _poured(angle, sigma):
 
 
 def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
-    """`chips.scenes.repose.calibrate(log_path=...)`: a calibration interrupted during its 4th
+    """`chips.calibrate_repose.calibrate(log_path=...)`: a calibration interrupted during its 4th
     pour continues from the evaluation log - the finished pours are not repeated, the search
     ends where the uninterrupted one ends; a log of other settings is not reused."""
     import chips
-    from chips.scenes import repose as S
 
     calls = []
     stop_at = [None]
@@ -165,27 +166,27 @@ def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
         a, s = synthetic_response(chip_chip.friction, chip_chip.rolling_friction)
         return _poured(a, s)
 
-    monkeypatch.setattr(S, "pour", fake_pour)
-    p, sec = chips.Params(), S.Repose(n_chips=50)
+    monkeypatch.setattr(CR, "pour", fake_pour)
+    p, sec = chips.Params(), Repose(n_chips=50)
     kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
-    ref = S.calibrate(p, sec, 41.5, **kw)
+    ref = CR.calibrate(p, sec, 41.5, **kw)
     n_ref = len(calls)
     assert ref.converged and n_ref == ref.n_evals >= 4
     log = tmp_path / "cal.log.jsonl"
     calls.clear()
     stop_at[0] = 4
     with pytest.raises(KeyboardInterrupt):
-        S.calibrate(p, sec, 41.5, log_path=log, **kw)
+        CR.calibrate(p, sec, 41.5, log_path=log, **kw)
     assert len(log.read_text().splitlines()) == 3          # the finished pours are logged
     calls.clear()
     stop_at[0] = None
-    res = S.calibrate(p, sec, 41.5, log_path=log, **kw)
+    res = CR.calibrate(p, sec, 41.5, log_path=log, **kw)
     assert len(calls) == n_ref - 3                          # only the missing pours are run
     assert (res.rolling_friction, res.angle_deg, res.n_evals) == \
         (ref.rolling_friction, ref.angle_deg, ref.n_evals)
     assert "3 of" in res.message
     calls.clear()
-    S.calibrate(p, S.Repose(n_chips=51), 41.5, log_path=log, **kw)
+    CR.calibrate(p, Repose(n_chips=51), 41.5, log_path=log, **kw)
     assert len(calls) == n_ref                              # other settings: nothing reused
 
 
@@ -196,7 +197,6 @@ def test_dem_calibration_pours_the_bracket_ends_in_parallel(tmp_path, monkeypatc
     import threading
     from concurrent.futures import ThreadPoolExecutor
     import chips
-    from chips.scenes import repose as S
 
     calls = []
     barrier = threading.Barrier(2, timeout=10)
@@ -211,15 +211,15 @@ def test_dem_calibration_pours_the_bracket_ends_in_parallel(tmp_path, monkeypatc
         a, s = synthetic_response(*pt)
         return _poured(a, s)
 
-    monkeypatch.setattr(S, "pour", fake_pour)
-    p, sec = chips.Params(), S.Repose(n_chips=50)
+    monkeypatch.setattr(CR, "pour", fake_pour)
+    p, sec = chips.Params(), Repose(n_chips=50)
     kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
-    ref = S.calibrate(p, sec, 41.5, **kw)
+    ref = CR.calibrate(p, sec, 41.5, **kw)
     calls.clear()
     parallel[0] = True
     log = tmp_path / "cal.log.jsonl"
     with ThreadPoolExecutor(2) as ex:
-        res = S.calibrate(p, sec, 41.5, log_path=log, checkpoint=tmp_path / "cal.pour.npz",
+        res = CR.calibrate(p, sec, 41.5, log_path=log, checkpoint=tmp_path / "cal.pour.npz",
                           jobs=2, executor=ex, **kw)
     assert {c[0] for c in calls[:2]} == ends
     own = [c[1] for c in calls[:2]]
@@ -230,7 +230,7 @@ def test_dem_calibration_pours_the_bracket_ends_in_parallel(tmp_path, monkeypatc
     assert len(log.read_text().splitlines()) == res.n_evals == len(calls)
     assert "taken from" not in res.message
     with pytest.raises(ValueError, match="jobs"):
-        S.calibrate(p, sec, 41.5, jobs=0, **kw)
+        CR.calibrate(p, sec, 41.5, jobs=0, **kw)
 
 
 def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
@@ -238,10 +238,9 @@ def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
     seed, seed + 1, seed + 2, its uncertainty counts their scatter (`evaluation_stats`); all
     pours are logged with their seed, and a resumed search reuses them."""
     import chips
-    from chips.scenes import repose as S
 
     calls = []
-    p, sec = chips.Params(seed=100), S.Repose(n_chips=50)
+    p, sec = chips.Params(seed=100), Repose(n_chips=50)
 
     def fake_pour(params, sec, chip_chip=None, progress=None, **kw):
         calls.append((chip_chip.rolling_friction, params.seed))
@@ -249,12 +248,12 @@ def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
         a += 2.0 * (params.seed - 101)          # packings scatter by +-2 deg about the mean
         return _poured(a, s)
 
-    monkeypatch.setattr(S, "pour", fake_pour)
+    monkeypatch.setattr(CR, "pour", fake_pour)
     kw = dict(method="rolling", max_iter=12, tol_deg=0.05, bounds={"rolling": (0.0, 0.5)})
-    one = S.calibrate(chips.Params(seed=101), sec, 41.5, **kw)   # the mean packing alone
+    one = CR.calibrate(chips.Params(seed=101), sec, 41.5, **kw)   # the mean packing alone
     calls.clear()
     log = tmp_path / "cal.log.jsonl"
-    res = S.calibrate(p, sec, 41.5, seeds=3, log_path=log, **kw)
+    res = CR.calibrate(p, sec, 41.5, seeds=3, log_path=log, **kw)
     assert len(calls) == 3 * res.n_evals
     assert all(sorted(sd for _, sd in calls[3 * i:3 * i + 3]) == [100, 101, 102]
                for i in range(res.n_evals))
@@ -267,8 +266,8 @@ def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
     assert sorted(json.loads(x)["seed"] for x in log.read_text().splitlines()[:3]) == \
         [100, 101, 102]
     calls.clear()
-    again = S.calibrate(p, sec, 41.5, seeds=3, log_path=log, **kw)
+    again = CR.calibrate(p, sec, 41.5, seeds=3, log_path=log, **kw)
     assert calls == [] and again.log_table() == res.log_table()
     assert f"{3 * res.n_evals} of {3 * res.n_evals} pours" in again.message
     with pytest.raises(ValueError, match="seeds"):
-        S.calibrate(p, sec, 41.5, seeds=0, **kw)
+        CR.calibrate(p, sec, 41.5, seeds=0, **kw)
