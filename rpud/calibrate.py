@@ -9,9 +9,10 @@
 Each evaluation pours a heap (`chips.scenes.repose`, the `chips.repose` section of the config,
 the same packing seed every time) with trial chip-chip frictions and fits its angle
 (`chips.repose.repose_angle`); the search is `chips.repose.calibrate` (bracketing Illinois
-regula falsi on the rolling friction by default, bounded iterations). The result is written as
-a TOML fragment with the calibrated `chips.chip_chip.friction` / `.rolling_friction` and the
-search log as comments; merge it into a config file to use it. Every finished pour is also
+regula falsi on the rolling friction by default, bounded iterations), run on the pours by
+`chips.calibrate_repose.calibrate`. The result is written as a TOML fragment with the
+calibrated `chips.chip_chip.friction` / `.rolling_friction` and the search log as comments;
+merge it into a config file to use it. Every finished pour is also
 appended to FILE.toml's evaluation log (FILE.log.jsonl), and the running pour checkpoints
 itself into FILE.pour.npz; `--resume` continues an interrupted calibration from both (finished
 pours are not repeated, the interrupted pour continues from its checkpoint; without --resume
@@ -91,9 +92,7 @@ def dispatch(args) -> int | None:
         params = _chips_params(args)
         from chips import calibrate_repose as CR
         from chips import repose as RP
-        from chips.scenes import repose as scene
-        from chips.scenes.repose import DOMAINS
-        sec = getattr(params, "repose", None) or scene.Repose()
+        sec = params.repose
 
         def progress(frac, msg):
             print(f"  [{frac * 100:5.1f} %] {msg}", file=sys.stderr, flush=True)
@@ -126,7 +125,7 @@ def dispatch(args) -> int | None:
     text = (f"# chip shape of the pours: {shape}; {sec.n_chips} chips drawn, "
             f"d {sec.d_min:g}-{sec.d_max:g} m, tube {sec.tube_radius:g} m, lift "
             f"{sec.lift_speed:g} m/s, domain {sec.domain} (a heap of "
-            f"{sec.n_chips * DOMAINS[sec.domain][1]} chips), {seeds}\n" + frag
+            f"{CR.heap_chips(sec)} chips), {seeds}\n" + frag
             + "\n# search log\n" + log + "\n")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text)
@@ -136,7 +135,7 @@ def dispatch(args) -> int | None:
           f"mu_s = {res.static_friction:.4g}, mu_r = {res.rolling_friction:.4g}")
     print(f"wrote {args.out}")
     if not res.converged and "not bracketed" in res.message:
-        heap = sec.n_chips * DOMAINS[sec.domain][1]
+        heap = CR.heap_chips(sec)
         print(f"hint: the angle of a lifting-cylinder heap grows with its size up to ~4000 "
               f"chips (this one: {heap}) and needs a slow lift (5 mm/s); `--preset paper` "
               "pours such a heap as a quarter domain (docs/chips_transport.md s5.3)",

@@ -271,3 +271,10 @@ def test_dem_calibration_averages_several_packings(tmp_path, monkeypatch):
     assert f"{3 * res.n_evals} of {3 * res.n_evals} pours" in again.message
     with pytest.raises(ValueError, match="seeds"):
         CR.calibrate(p, sec, 41.5, seeds=0, **kw)
+
+
+def test_heap_chips_counts_the_mirror_copies():
+    """The heap a pour stands for (what `rpud calibrate repose` prints): n_chips times the
+    mirror copies of the symmetry domain."""
+    assert [CR.heap_chips(Repose(n_chips=50, domain=d)) for d in ("full", "half", "quarter")] \
+        == [50, 100, 200]
