@@ -115,9 +115,10 @@ def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "r
     Resume: with `log_path` every finished pour is appended to that JSON-lines file (run key,
     mu_s, mu_r, seed, angle, sigma, wall time); a later call with the same file and the same
     run key (`run_key`: every other setting equal) takes finished pours from it instead of
-    pouring again. The pours are deterministic for a seed and the search is a deterministic
-    function of its evaluations, so an interrupted calibration continues where it stopped and
-    ends with the same result. With `checkpoint` (a .npz path) each pour also checkpoints
+    pouring again (the result's message then says how many, naming the log file - by its name
+    only, so that a fragment written from it records no machine's path). The pours are
+    deterministic for a seed and the search is a deterministic function of its evaluations,
+    so an interrupted calibration continues where it stopped and ends with the same result. With `checkpoint` (a .npz path) each pour also checkpoints
     itself every `checkpoint_interval` steps (`pour`), so the pour that was interrupted
     continues from its last checkpoint too.
 
@@ -208,5 +209,5 @@ def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "r
                        max_iter=max_iter, tol_deg=tol_deg, progress=progress)
     if used_log:
         res = replace(res, message=f"{res.message} ({len(used_log)} of "
-                      f"{res.n_evals * seeds} pours taken from {log_path})")
+                      f"{res.n_evals * seeds} pours taken from {log_path.name})")
     return res

@@ -185,6 +185,8 @@ def test_dem_calibration_resumes_from_its_log(tmp_path, monkeypatch):
     assert (res.rolling_friction, res.angle_deg, res.n_evals) == \
         (ref.rolling_friction, ref.angle_deg, ref.n_evals)
     assert "3 of" in res.message
+    # the log by its name: a fragment written from the message records no machine's path
+    assert "taken from cal.log.jsonl" in res.message and str(tmp_path) not in res.message
     calls.clear()
     CR.calibrate(p, Repose(n_chips=51), 41.5, log_path=log, **kw)
     assert len(calls) == n_ref                              # other settings: nothing reused
