@@ -11,6 +11,7 @@ from chips import packing as PK
 from chips import repose as RP
 from chips.engine import Simulation
 from chips.materials import Interaction, pair_table
+from chips.params import Repose
 from chips.scenes import repose as R
 from chips.timestep import hertz_contact_time
 from chips.materials import effective_youngs_modulus
@@ -110,19 +111,25 @@ def test_unfolded_cone_fits_like_the_full_cone():
 
 def test_domain_with_rough_base_refused():
     with pytest.raises(ValueError, match="base_cover"):
-        R.Repose(domain="quarter", base_cover=0.2)
+        Repose(domain="quarter", base_cover=0.2)
 
 
 def test_quarter_pour_stays_in_its_quarter():
     """A small quarter pour: every chip stays in x, y >= 0 (the mirror planes hold it), none is
     lost, and the unfolded heap is fitted; it counts as a heap of 4 n_chips."""
     p = chips.Params(threads=1, seed=5)
-    sec = R.Repose(n_chips=120, tube_radius=1.5e-3, lift_speed=0.04, domain="quarter",
-                   v_stop=1e-2)
+    sec = Repose(n_chips=120, tube_radius=1.5e-3, lift_speed=0.04, domain="quarter",
+                 v_stop=1e-2)
     out = R.pour(p, sec)
     s = out["summary"]
     assert s["settled"] and s["domain"] == "quarter" and s["heap_chips"] == 4 * s["n_chips"]
     assert out["r"].size == s["n_chips"] >= 100
     assert np.all(out["x"][:, 0] >= 0.95 * out["r"]) and np.all(out["x"][:, 1] >= 0.95 * out["r"])
     assert np.all(out["x"][:, 2] >= 0.9 * out["r"])
-    assert 5.0 < s["angle_deg"] < 45.0 and s["sigma_deg"] < 6.0
+    # The band is the measured scatter of this pour: the packing seeds 1-10 gave 15.1 +- 2.2
+    # deg (mean +- sample standard deviation; 10.3-18.1, seed 5: 15.8; issue 14), and the band
+    # is mean +- 3 standard deviations. Its sigma is the fit error of one flank (the other is
+    # its mirror image): 0.7-1.5 deg over the ten, bounded at twice the largest; it is much
+    # less than the heap-to-heap scatter, since a quarter heap scatters as the 120 chips it
+    # simulates, not as the 480 it stands for (docs/chips_transport.md s5.3).
+    assert 8.3 < s["angle_deg"] < 21.8 and s["sigma_deg"] < 3.0

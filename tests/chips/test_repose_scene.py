@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import chips
+from chips.params import Repose
 from chips.scenes import repose as R
 
 
@@ -30,12 +31,18 @@ def _heap_checks(out, n_per_chip):
 
 def test_dem_heap_angle_is_sane():
     p = chips.Params(threads=1, seed=5)
-    sec = R.Repose(n_chips=300, tube_radius=1.5e-3, lift_speed=0.03)
+    sec = Repose(n_chips=300, tube_radius=1.5e-3, lift_speed=0.03)
     out = R.pour(p, sec)
     s, fit = _heap_checks(out, 1)
     assert s["n_chips"] >= 200
-    # spheres with mu_s 0.6 pile below the sliding limit atan(0.6) = 31 deg and well above 0
-    assert 8.0 < fit.angle_deg < math.degrees(math.atan(0.6)) + 3 * fit.sigma_deg
+    # The band is the measured scatter of this heap: the same pour with the packing seeds 1-10
+    # gave 19.1 +- 1.9 deg (mean +- sample standard deviation; 16.9-23.0, seed 5: 17.06; issue
+    # 14), and the band is mean +- 3 standard deviations - another packing, or a reordered
+    # floating-point sum that changes the heap's chaotic history, stays inside it. Physics
+    # bounds are looser here: the sliding limit atan(mu_s 0.6) = 31 deg lies above the band,
+    # and the single-contact rolling limit atan(mu_r / 2) = 2.9 deg (mu_r 0.1, docs/
+    # chips_transport.md s5.3) far below it (the heap stands on interlocked pockets).
+    assert 13.4 < fit.angle_deg < 24.8
     assert fit.sigma_deg < 6.0
 
 
@@ -46,7 +53,7 @@ TINY = dict(n_chips=120, tube_radius=1.25e-3, lift_speed=0.04, gravity=39.24, v_
 def clump_tiny():
     """The tiny clump heap (one pour shared by two tests)."""
     p = chips.Params(threads=1, seed=7)
-    sec = R.Repose(shape="clumps", **TINY)
+    sec = Repose(shape="clumps", **TINY)
     return p, sec, R.pour(p, sec)
 
 
@@ -75,8 +82,8 @@ def test_rough_base_is_fixed_and_covers_the_plate():
     """The glued layer: non-overlapping spheres resting on the plate, covering the asked area
     fraction of the base disk, clear of the tube wall; held fixed through the whole pour."""
     p = chips.Params(threads=1, seed=3)
-    sec = R.Repose(n_chips=120, tube_radius=1.25e-3, lift_speed=0.04, gravity=39.24,
-                   v_stop=1e-2, base_cover=0.35)
+    sec = Repose(n_chips=120, tube_radius=1.25e-3, lift_speed=0.04, gravity=39.24,
+                 v_stop=1e-2, base_cover=0.35)
     out = R.pour(p, sec)
     xb, rb = out["x_base"], out["r_base"]
     rho = np.hypot(xb[:, 0], xb[:, 1])
@@ -109,7 +116,7 @@ def test_pour_resumes_from_its_checkpoint_bit_for_bit(tmp_path, shape, request):
         p, sec, ref = request.getfixturevalue("clump_tiny")
     else:
         p = chips.Params(threads=1, seed=3)
-        sec = R.Repose(base_cover=0.35, **TINY)
+        sec = Repose(base_cover=0.35, **TINY)
         ref = R.pour(p, sec)
     ck = tmp_path / "pour.npz"
     seen = []
@@ -138,20 +145,20 @@ def test_pour_resumes_from_its_checkpoint_bit_for_bit(tmp_path, shape, request):
 
 def test_bad_input_names_the_key():
     with pytest.raises(ValueError, match="tube_radius"):
-        R.Repose(tube_radius=0.3e-3)
+        Repose(tube_radius=0.3e-3)
     with pytest.raises(ValueError, match="d_max"):
-        R.Repose(d_min=0.6e-3, d_max=0.5e-3)
+        Repose(d_min=0.6e-3, d_max=0.5e-3)
     with pytest.raises(ValueError, match="shape = 'cubes'"):
-        R.Repose(shape="cubes")
+        Repose(shape="cubes")
     with pytest.raises(ValueError, match="clump_shape"):
-        R.Repose(clump_shape="tetrahedron")
+        Repose(clump_shape="tetrahedron")
     with pytest.raises(ValueError, match="clump_spacing"):
-        R.Repose(clump_spacing=2.5)
+        Repose(clump_spacing=2.5)
     # a line clump of touching spheres is 1.04 d_eq from its centre to its far end: its
     # bounding sphere does not fit a tube of radius 1.02 d_max (> d_max, so the section
     # accepts it) - refused, naming the key
-    sec = R.Repose(shape="clumps", clump_shape="line", clump_spacing=2.0, psd="mono",
-                   d_max=0.6e-3, tube_radius=0.612e-3, n_chips=20)
+    sec = Repose(shape="clumps", clump_shape="line", clump_spacing=2.0, psd="mono",
+                 d_max=0.6e-3, tube_radius=0.612e-3, n_chips=20)
     with pytest.raises(ValueError, match="tube_radius"):
         R.pour(chips.Params(threads=1), sec)
 
