@@ -61,9 +61,7 @@ def test_clump_heap_tiny(clump_tiny):
     """Rigid three-sphere clumps: a tiny heap (Froude-scaled: gravity x4, lift speed x2, the
     same lift Froude number as the defaults) settles with all chips on the plate, the
     mass of the bodies is the drawn chips' volume x density (union volume, not the sum of
-    the spheres), and the angle is physical: above 5 deg and below the angle at which a
-    frictional block slides, atan(mu_s) with mu_s the largest friction of the test (0.8,
-    plate) plus the fit uncertainty."""
+    the spheres), and the angle lies in the band of this heap's measured scatter."""
     p, sec, out = clump_tiny
     s, fit = _heap_checks(out, 3)
     assert s["n_chips"] >= 100 and s["shape"] == "clumps"
@@ -74,7 +72,12 @@ def test_clump_heap_tiny(clump_tiny):
     v_s = np.zeros(sim.nb)
     np.add.at(v_s, sim.owner_id, 4 / 3 * math.pi * sim.by_id("r") ** 3)
     assert np.all(v_s > 1.2 * math.pi / 6 * d_eq ** 3)
-    assert 5.0 < fit.angle_deg < math.degrees(math.atan(0.8)) + 3 * fit.sigma_deg
+    # The band is the measured scatter of this heap: the packing seeds 1-4 and 6-12 gave 18.6
+    # +- 2.3 deg (mean +- sample standard deviation; 13.2-21.1, seed 7: 19.9; seed 5 gives a
+    # heap too flat to fit, 3 profile points on a flank; issue 14), and the band is mean +- 3
+    # standard deviations. The sliding limit of the test's largest friction, atan(0.8) = 38.7
+    # deg (plate), lies far above it.
+    assert 11.7 < fit.angle_deg < 25.5
     assert fit.left_deg > 0 and fit.right_deg > 0 and fit.sigma_deg < 8.0
 
 
