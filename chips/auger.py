@@ -53,11 +53,14 @@ a sphere there gets one row per component, as it must.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 
 import numpy as np
 
+from rpud.fields import param
+
 from ._jit import njit
+from .params import Auger
 
 # --- packed geometry: indices into the float64 array returned by pack_auger -----------------
 G_RS = 0  #: shaft radius R_s (m)
@@ -95,73 +98,19 @@ _TWO_PI = 2.0 * math.pi
 # configuration
 # =============================================================================================
 @dataclass(frozen=True)
-class AugerGeometry:
-    """Analytic auger (SI units; tool frame). See the module docstring for the solid."""
+class AugerGeometry(Auger):
+    """Analytic auger (SI units; tool frame): the config section `chips.params.Auger` (its
+    fields, bounds and checks, and the pitch) placed with its flute bottom at `z_bottom`. See
+    the module docstring for the solid."""
 
-    shaft_diameter: float = field(default=1.0e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 0.5, "doc": "shaft (core) diameter",
-        "source": "DESIGN.md s6"})
-    outer_diameter: float = field(default=3.0e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 0.5, "doc": "outer diameter of the flight",
-        "source": "DESIGN.md s6"})
-    flight_thickness: float = field(default=0.25e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 0.5,
-        "doc": "flight thickness measured along the axis", "source": "DESIGN.md s6"})
-    lift_angle_deg: float = field(default=20.0, metadata={
-        "unit": "deg", "gt": 0.0, "lt": 90.0,
-        "doc": "lift (helix) angle at the OUTER radius: pitch = pi D tan(alpha)",
-        "source": "DESIGN.md s6"})
-    flute_length: float = field(default=12.0e-3, metadata={
-        "unit": "m", "gt": 0.0, "le": 10.0,
-        "doc": "axial length of the flight (it spans z_bottom .. z_bottom + flute_length)",
-        "source": "DESIGN.md s6"})
-    z_bottom: float = field(default=0.0, metadata={
-        "unit": "m", "ge": -10.0, "le": 10.0,
-        "doc": "tool-frame z of the flute bottom (start of the flight, top of the tip)",
-        "source": "assumption"})
-    handedness: int = field(default=1, metadata={
-        "unit": "1", "ge": -1, "le": 1,
-        "doc": "+1 right-handed (z rises with +theta), -1 left-handed",
-        "source": "assumption"})
-    tip_length: float = field(default=0.0, metadata={
-        "unit": "m", "ge": 0.0, "le": 0.5,
-        "doc": "length of the conical tip below z_bottom (base radius = outer radius); "
-               "0 = flat end (disc of the outer radius at z_bottom)",
-        "source": "assumption"})
+    z_bottom: float = param(0.0, "m", "tool-frame z of the flute bottom (start of the flight, "
+                            "top of the tip)", ge=-10.0, le=10.0)
 
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            unit = f.metadata.get("unit", "")
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-                raise ValueError(f"{f.name} = {v!r}: not a number; allowed: a finite number")
-            if not math.isfinite(v):
-                raise ValueError(f"{f.name} = {v} {unit}: not finite; allowed: a finite number")
-            lo = f.metadata.get("gt", f.metadata.get("ge"))
-            hi = f.metadata.get("lt", f.metadata.get("le"))
-            bad = (("gt" in f.metadata and not v > f.metadata["gt"])
-                   or ("ge" in f.metadata and not v >= f.metadata["ge"])
-                   or ("lt" in f.metadata and not v < f.metadata["lt"])
-                   or ("le" in f.metadata and not v <= f.metadata["le"]))
-            if bad:
-                lb = "(" if "gt" in f.metadata else "["
-                rb = ")" if "lt" in f.metadata else "]"
-                raise ValueError(f"{f.name} = {v} {unit}: out of range; allowed: "
-                                 f"{lb}{lo}, {hi}{rb} {unit}")
-        if self.handedness not in (-1, 1):
-            raise ValueError(f"handedness = {self.handedness}: must be +1 (right-handed) or -1 "
-                             "(left-handed); allowed: {-1, +1}")
-        if not self.outer_diameter > self.shaft_diameter:
-            raise ValueError(f"outer_diameter = {self.outer_diameter} m: the flight must stand "
-                             f"out of the shaft; allowed: > shaft_diameter = "
-                             f"{self.shaft_diameter} m")
-        if not self.flight_thickness < self.pitch:
-            raise ValueError(f"flight_thickness = {self.flight_thickness} m: thicker than the "
-                             f"pitch p = pi D tan(alpha) = {self.pitch:.6g} m (the turns would "
-                             f"merge); allowed: (0, {self.pitch:.6g}) m")
-        if not self.flute_length > self.flight_thickness:
-            raise ValueError(f"flute_length = {self.flute_length} m: shorter than the flight "
-                             f"thickness; allowed: > flight_thickness = {self.flight_thickness} m")
+    @classmethod
+    def of(cls, auger: Auger, z_bottom: float) -> "AugerGeometry":
+        """The auger of the config section `auger` with its flute bottom at `z_bottom`."""
+        return cls(**{f.name: getattr(auger, f.name) for f in fields(Auger)},
+                   z_bottom=z_bottom)
 
     @property
     def shaft_radius(self) -> float:
@@ -170,11 +119,6 @@ class AugerGeometry:
     @property
     def outer_radius(self) -> float:
         return 0.5 * self.outer_diameter
-
-    @property
-    def pitch(self) -> float:
-        """Axial advance of the helix per turn, p = pi D tan(alpha) (m)."""
-        return math.pi * self.outer_diameter * math.tan(math.radians(self.lift_angle_deg))
 
     @property
     def lead_per_radian(self) -> float:

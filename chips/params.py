@@ -1,18 +1,33 @@
-"""`chips.Params` - the config schema of the chips stage (field metadata = schema, see
-docs/architecture.md). One section per scene (`box_settle` now; `transport` next) next to the
-shared engine settings, materials and pair interactions."""
+"""`chips.Params` - the config schema of the chips stage: EVERY chips config section (field
+metadata = schema, `rpud.fields`; docs/architecture.md). One section per scene (`box_settle`,
+`transport`, `repose`) next to the shared engine settings, materials, pair interactions, the tool
+and the auger. The chip shape and size distribution are one field set (`ChipSizes`) that the
+transport and repose sections both carry under their own keys.
+
+Imports only the field leaf (`rpud.fields`) and `chips.materials`: the scenes import their
+sections from here, never the other way round."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
+from rpud.fields import check, param
 
 from .materials import Interaction, Material
-from .schema import _check_bounds, _f
-from .scenes.repose import Repose
-from .scenes.transport import Auger, Transport
 
-SCENES = ["box_settle", "transport", "repose"]
-ROLLING = ["epsd2", "cdt", "off"]
+SCENES = ("box_settle", "transport", "repose")
+ROLLING = ("epsd2", "cdt", "off")
+#: chip particles of the transport scene (chips/scenes/transport/fidelity.py)
+FIDELITIES = ("spheres", "clumps", "bonded")
+#: chip particles of the repose scene
+SHAPES = ("spheres", "clumps")
+#: the three spheres of a clump or bonded chip: on an equilateral triangle or a line
+CLUMP_SHAPES = ("triangle", "line")
+#: size distributions (chips.psd.from_section)
+PSD_KINDS = ("loguniform_mass", "lognormal_mass", "mono")
+#: repose symmetry domains: the wedge angle simulated (rad) and how many mirror copies make
+#: the heap
+DOMAINS = {"full": (2.0 * math.pi, 1), "half": (math.pi, 2), "quarter": (0.5 * math.pi, 4)}
 
 
 def _sec(factory, doc):
@@ -35,7 +50,7 @@ class Contact:
         "source": "DESIGN.md s6"})
 
     def __post_init__(self):
-        _check_bounds(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -44,17 +59,17 @@ class BoxSettle:
     Monodisperse spheres on a simple-cubic lattice (+- jitter) settle in a closed box of
     frictional planes; box = (nx a, ny a, (nz + 2) a)."""
 
-    nx: int = _f(50, "1", "lattice sites along x (N = nx ny nz)", "LIGGGHTS deck", ge=1, le=2000)
-    ny: int = _f(40, "1", "lattice sites along y", "LIGGGHTS deck", ge=1, le=2000)
-    nz: int = _f(10, "1", "lattice sites along z", "LIGGGHTS deck", ge=1, le=2000)
-    radius: float = _f(0.25e-3, "m", "sphere radius", "LIGGGHTS deck", gt=0.0, le=0.1)
-    spacing: float = _f(0.6e-3, "m", "lattice spacing a", "LIGGGHTS deck", gt=0.0, le=0.5)
-    jitter: float = _f(0.04e-3, "m", "max uniform random displacement per axis",
+    nx: int = param(50, "1", "lattice sites along x (N = nx ny nz)", "LIGGGHTS deck", ge=1, le=2000)
+    ny: int = param(40, "1", "lattice sites along y", "LIGGGHTS deck", ge=1, le=2000)
+    nz: int = param(10, "1", "lattice sites along z", "LIGGGHTS deck", ge=1, le=2000)
+    radius: float = param(0.25e-3, "m", "sphere radius", "LIGGGHTS deck", gt=0.0, le=0.1)
+    spacing: float = param(0.6e-3, "m", "lattice spacing a", "LIGGGHTS deck", gt=0.0, le=0.5)
+    jitter: float = param(0.04e-3, "m", "max uniform random displacement per axis",
                        "LIGGGHTS deck", ge=0.0, le=0.1)
-    gravity: float = _f(1.63, "m/s^2", "gravity (along -z)", "LIGGGHTS deck", ge=0.0, le=100.0)
-    n_settle: int = _f(30000, "1", "steps of phase 1 (fall and compaction)", "LIGGGHTS deck",
+    gravity: float = param(1.63, "m/s^2", "gravity (along -z)", "LIGGGHTS deck", ge=0.0, le=100.0)
+    n_settle: int = param(30000, "1", "steps of phase 1 (fall and compaction)", "LIGGGHTS deck",
                        ge=0, le=10 ** 9)
-    n_dense: int = _f(20000, "1", "steps of phase 2 (dense bed; the speed figure)",
+    n_dense: int = param(20000, "1", "steps of phase 2 (dense bed; the speed figure)",
                       "LIGGGHTS deck", ge=0, le=10 ** 9)
     material: Material = _sec(lambda: Material(density=2700.0, youngs_modulus=5.0e7,
                                                poisson_ratio=0.3),
@@ -64,7 +79,7 @@ class BoxSettle:
                                     "particle-particle and particle-wall pair (LIGGGHTS deck)")
 
     def __post_init__(self):
-        _check_bounds(self)
+        check(self)
         if self.spacing < 2.0 * (self.radius + self.jitter):
             raise ValueError(f"spacing = {self.spacing} m: lattice neighbours would overlap; "
                              f"allowed: >= 2 (radius + jitter) = "
@@ -85,16 +100,246 @@ class Tool:
         "doc": "coupled axial motion: the equivalent sinusoid (amplitude, frequency) of the "
                "impact stage, or its sampled z_tool(t) history (repeated periodically when "
                "shorter than t_end)"})
-    amplitude: float = _f(0.3e-3, "m", "axial vibration amplitude", "DESIGN.md s6",
+    amplitude: float = param(0.3e-3, "m", "axial vibration amplitude", "DESIGN.md s6",
                           ge=0.0, le=0.01)
-    frequency: float = _f(50.0, "Hz", "axial vibration frequency", "DESIGN.md s6",
+    frequency: float = param(50.0, "Hz", "axial vibration frequency", "DESIGN.md s6",
                           ge=0.0, le=1e5)
-    speed_rpm: float = _f(120.0, "r/min", "rotation speed in the drilling sense (> 0 lifts "
+    speed_rpm: float = param(120.0, "r/min", "rotation speed in the drilling sense (> 0 lifts "
                           "chips for the flight's handedness; < 0 turns backwards)",
                           "DESIGN.md s6", ge=-1e5, le=1e5)
 
     def __post_init__(self):
-        _check_bounds(self)
+        check(self)
+
+
+@dataclass(frozen=True)
+class Auger:
+    """Config section `chips.auger`: the reference auger (DESIGN.md s6). The flute bottom's
+    height is set by the scene (tool clears the hole bottom by `transport.clearance`);
+    `chips.auger.AugerGeometry` is this section plus that height."""
+
+    shaft_diameter: float = param(1.0e-3, "m", "shaft (core) diameter", "DESIGN.md s6",
+                                  gt=0.0, le=0.5)
+    outer_diameter: float = param(3.0e-3, "m", "outer diameter of the flight", "DESIGN.md s6",
+                                  gt=0.0, le=0.5)
+    flight_thickness: float = param(0.25e-3, "m", "flight thickness along the axis",
+                                    "DESIGN.md s6", gt=0.0, le=0.5)
+    lift_angle_deg: float = param(20.0, "deg", "lift angle at the outer radius (pitch = pi D "
+                                  "tan alpha)", "DESIGN.md s6", gt=0.0, lt=90.0)
+    flute_length: float = param(12.0e-3, "m", "axial length of the flight", "DESIGN.md s6",
+                                gt=0.0, le=10.0)
+    handedness: int = param(1, "1", "+1 right-handed flight, -1 left-handed", ge=-1, le=1)
+    tip_length: float = param(0.0, "m", "conical tip below the flute (0 = flat end)", ge=0.0,
+                              le=0.5)
+
+    def __post_init__(self):
+        check(self)
+        if self.handedness not in (-1, 1):
+            raise ValueError(f"handedness = {self.handedness}: must be +1 (right-handed) or -1 "
+                             "(left-handed); allowed: {-1, +1}")
+        if not self.outer_diameter > self.shaft_diameter:
+            raise ValueError(f"outer_diameter = {self.outer_diameter} m: the flight must stand "
+                             f"out of the shaft; allowed: > shaft_diameter = "
+                             f"{self.shaft_diameter} m")
+        if not self.flight_thickness < self.pitch:
+            raise ValueError(f"flight_thickness = {self.flight_thickness} m: thicker than the "
+                             f"pitch p = pi D tan(alpha) = {self.pitch:.6g} m (the turns would "
+                             f"merge); allowed: (0, {self.pitch:.6g}) m")
+        if not self.flute_length > self.flight_thickness:
+            raise ValueError(f"flute_length = {self.flute_length} m: shorter than the flight "
+                             f"thickness; allowed: > flight_thickness = {self.flight_thickness} m")
+
+    @property
+    def pitch(self) -> float:
+        """Axial advance of the helix per turn, p = pi D tan(alpha) (m; DESIGN.md s6)."""
+        return math.pi * self.outer_diameter * math.tan(math.radians(self.lift_angle_deg))
+
+
+# ---------------------------------------------------------------- chip shape and sizes
+# One field set, carried by the transport and the repose sections under their own keys
+# (chips.transport.d_min, chips.repose.d_min, ...): each field is declared here once, the
+# sections choose where it stands and its size defaults. `chips.psd.from_section` turns it into
+# the size distribution, `chips.psd.chip_diameters` samples it.
+def clump_shape_field():
+    return field(default="triangle", metadata={
+        "choices": CLUMP_SHAPES, "doc": "clumps and bonded chips: three spheres on an "
+        "equilateral triangle or a line"})
+
+
+def clump_spacing_field():
+    return param(1.0, "1", "clumps: centre distance / sphere radius (2 = touching; bonded "
+                 "chips always touch)", gt=0.0, le=2.0)
+
+
+def psd_field():
+    return field(default="loguniform_mass", metadata={
+        "choices": PSD_KINDS, "doc": "size distribution: log-uniform by mass over [d_min, "
+        "d_max] (chips.psd.default_psd), log-normal by mass (median, sigma_ln), or mono "
+        "(every chip d_max)", "source": "docs/chips_particles.md"})
+
+
+def d_min_field(default: float, doc: str = "PSD truncation: smallest chip",
+                source: str = "assumption"):
+    return param(default, "m", doc, source, gt=0.0, le=0.1)
+
+
+def d_max_field(default: float, source: str = "assumption"):
+    return param(default, "m", "PSD truncation: largest chip", source, gt=0.0, le=0.1)
+
+
+def median_field():
+    return param(0.4e-3, "m", "log-normal PSD: mass median d50", gt=0.0, le=0.1)
+
+
+def sigma_ln_field():
+    return param(0.6, "1", "log-normal PSD: standard deviation of ln d", gt=0.0, le=5.0)
+
+
+class ChipSizes:
+    """The checks of the shared chip shape/size fields (a mixin of `Transport` and `Repose`)."""
+
+    def check_sizes(self):
+        if not self.d_max >= self.d_min:
+            raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
+
+
+@dataclass(frozen=True)
+class Transport(ChipSizes):
+    """Config section `chips.transport` (scene `transport`)."""
+
+    borehole_diameter: float = param(3.3e-3, "m", "borehole diameter", "DESIGN.md s6",
+                                     gt=0.0, le=1.0)
+    h_bed: float = param(4.0e-3, "m", "bed height of the initial charge", "DESIGN.md s6",
+                         gt=0.0, le=1.0)
+    z_d: float = param(0.0, "m", "discharge height of K_re (0 = h_bed)", "DESIGN.md s6",
+                       ge=0.0, le=10.0)
+    t_end: float = param(3.0, "s", "simulated time", "DESIGN.md s6", gt=0.0, le=1e3)
+    fidelity: str = field(default="spheres", metadata={
+        "choices": FIDELITIES, "doc": "chip particles: spheres with rolling friction, or "
+        "rigid three-sphere clumps (chips.clumps, chips.clump_engine), or bonded three-sphere "
+        "agglomerates (chips.bonds) - chips/scenes/transport/fidelity.py"})
+    clump_shape: str = clump_shape_field()
+    clump_spacing: float = clump_spacing_field()
+    bond_normal_stiffness: float = param(1e9, "N/m^3", "bonded chips: normal stiffness per "
+                                         "area", "DESIGN.md s6", gt=0.0, le=1e18)
+    bond_shear_stiffness: float = param(1e9, "N/m^3", "bonded chips: shear stiffness per area",
+                                        "DESIGN.md s6", gt=0.0, le=1e18)
+    bond_normal_strength: float = param(1e5, "Pa", "bonded chips: critical normal stress",
+                                        "DESIGN.md s6", gt=0.0, le=1e10)
+    bond_shear_strength: float = param(1e5, "Pa", "bonded chips: critical shear stress",
+                                       "DESIGN.md s6", gt=0.0, le=1e10)
+    bond_scale: float = param(0.8, "1", "bonded chips: bonded-disk radius / sphere radius",
+                              "DESIGN.md s6", gt=0.0, le=1.0)
+    psd: str = psd_field()
+    d_min: float = d_min_field(0.3e-3, "PSD truncation: smallest chip (the measured range "
+                               "starts at 0.1 mm; d_min sets dt and the chip count - a charted "
+                               "choice, docs/chips_transport.md)", "DESIGN.md s6")
+    d_max: float = d_max_field(1.0e-3, "DESIGN.md s6")
+    median: float = median_field()
+    sigma_ln: float = sigma_ln_field()
+    clearance: float = param(0.0, "m", "gap between the tool end and the hole bottom at the "
+                          "tool's lowest point (0 = d_max: a chip caught under the tool end is "
+                          "pushed, never crushed - rigid chips have no crushing model; with "
+                          "0.05 mm the paper clump run blew up at 0.03 s)", ge=0.0, le=0.1)
+    exit_height: float = param(0.0, "m", "chips whose centre rises above this height have left "
+                            "the flute (0 = top of the flight at rest)", ge=0.0, le=10.0)
+    fill_factor: float = param(2.0, "1", "insertion column height / h_bed (packing)", ge=1.0,
+                            le=20.0)
+    insert_tries: int = param(300, "1", "random tries per chip of the insertion", ge=1,
+                           le=100000)
+    settle_gravity: float = param(25.0, "m/s^2", "gravity of the rain-and-settle packing (tool "
+                               "at rest)", gt=0.0, le=1000.0)
+    settle_v_stop: float = param(5e-3, "m/s", "settling ends when the fastest chip is slower",
+                              gt=0.0, le=10.0)
+    settle_time_max: float = param(0.3, "s", "longest settling time", gt=0.0, le=100.0)
+    settle_ramp: float = param(0.01, "s", "packing: time of the quasi-static gravity ramp from "
+                            "settle_gravity to the run's gravity, and of the rest after it",
+                            gt=0.0, le=10.0)
+    sample_dt: float = param(2e-3, "s", "interval of the K_re / torque / trajectory samples "
+                          "(also of the discharge check)", gt=0.0, le=10.0)
+    n_tracked: int = param(8, "1", "chips whose trajectories are recorded", ge=0, le=10000)
+    frame_dt: float = param(0.05, "s", "interval of the VTU frames coloured by axial velocity "
+                         "(written to <output_dir>/frames with transport.pvd; the pipeline sets "
+                         "output_dir to the run folder; 0 = none; spheres and bonded chips)",
+                         ge=0.0, le=100.0)
+    crush_overlap: float = param(0.0, "1", "crushing rule: a chip sphere whose deepest contact "
+                              "(with a chip, the hole bottom or the wall) exceeds this fraction "
+                              "of its radius is crushed - removed from the flow and counted as "
+                              "fines left in the hole (not removed; summary crushed / "
+                              "crushed_mass_kg); 0 = off (the summary still reports the deepest "
+                              "contact and warns above 0.25; docs/chips_checkpoint.md, Watchdog "
+                              "case)", ge=0.0, le=2.0)
+    n_summary: int = param(200, "1", "largest number of K_re(t) samples in the summary "
+                        "(decimated; the CSV keeps all)", ge=2, le=100000)
+
+    def __post_init__(self):
+        check(self)
+        self.check_sizes()
+
+
+@dataclass(frozen=True)
+class Repose(ChipSizes):
+    """Config section `chips.repose` (scene `repose`)."""
+
+    shape: str = field(default="spheres", metadata={
+        "choices": SHAPES, "doc": "chip particles: spheres with rolling friction, or "
+        "rigid three-sphere clumps (as chips.transport.fidelity = \"clumps\"; "
+        "chips.clumps, chips.clump_engine)"})
+    clump_shape: str = clump_shape_field()
+    clump_spacing: float = clump_spacing_field()
+    n_chips: int = param(800, "1", "chips drawn for the pour (those that fit in the column; "
+                      "in a half or quarter domain the chips of that part of the heap)",
+                      ge=10, le=10 ** 7)
+    domain: str = field(default="full", metadata={
+        "choices": tuple(DOMAINS), "doc": "part of the heap simulated: the full heap, or a half "
+        "(the wedge y >= 0) or a quarter (x, y >= 0) between frictionless mirror planes "
+        "through the axis - the heap of 2 or 4 times n_chips at the cost of n_chips "
+        "(docs/chips_transport.md s5.3)"})
+    psd: str = psd_field()
+    d_min: float = d_min_field(0.4e-3)
+    d_max: float = d_max_field(0.6e-3)
+    median: float = median_field()
+    sigma_ln: float = sigma_ln_field()
+    tube_radius: float = param(2.0e-3, "m", "radius of the tube the chips settle in", gt=0.0,
+                            le=1.0)
+    lift_speed: float = param(0.02, "m/s", "speed at which the tube is lifted (its lower edge "
+                           "rises; 0 = removed at once: the column collapses and spreads, "
+                           "angles 13-17 deg instead of 24 deg at 0.03 m/s)", ge=0.0, le=100.0)
+    pour_height: float = param(0.0, "m", "height above the plate where the insertion column "
+                            "starts", ge=0.0, le=1.0)
+    column_solid_fraction: float = param(0.25, "1", "solid fraction the column is drawn at "
+                                      "(sets its height)", gt=0.0, le=0.4)
+    plate_friction: float = param(0.8, "1", "chip-plate sliding friction (chip_rock's 0.8: a "
+                               "rock plate)", "DESIGN.md s6", ge=0.0, le=10.0)
+    plate_rolling_friction: float = param(1.0, "1", "chip-plate rolling friction: high, a rough "
+                                       "plate that stops the base chips (with chip_rock's 0.1 "
+                                       "the base chips roll away on the plate and the heap "
+                                       "spreads flat: measured < 2 deg)", ge=0.0, le=10.0)
+    base_cover: float = param(0.0, "1", "rough base: fraction of the plate area (disk of "
+                           "base_radius) covered by one layer of glued chips (fixed spheres of "
+                           "the PSD, random non-overlapping, resting on the plate; 0 = the "
+                           "smooth plate)", ge=0.0, le=0.5)
+    base_radius: float = param(0.0, "m", "radius of the glued layer (0 = 3 tube radii)", ge=0.0,
+                            le=1.0)
+    dt_fraction: float = param(0.1, "1", "time step of the pour as a fraction of the Rayleigh "
+                            "time (at the stage's 0.2 a collapsing column spreads about twice "
+                            "as far: docs/chips_transport.md)", gt=0.0, le=1.0)
+    gravity: float = param(9.81, "m/s^2", "gravity of the test (cohesionless heaps: the angle "
+                        "does not depend on g)", gt=0.0, le=1000.0)
+    v_stop: float = param(5e-3, "m/s", "the heap has settled when the fastest chip is slower",
+                       gt=0.0, le=10.0)
+    t_max: float = param(1.0, "s", "longest pour", gt=0.0, le=100.0)
+
+    def __post_init__(self):
+        check(self)
+        self.check_sizes()
+        if self.domain != "full" and self.base_cover > 0:
+            raise ValueError(f"base_cover = {self.base_cover} with domain = {self.domain!r}: "
+                             "allowed: base_cover = 0 (the glued layer is not built for a "
+                             "symmetry domain) or domain = \"full\"")
+        if not self.tube_radius > self.d_max:
+            raise ValueError(f"tube_radius = {self.tube_radius} m: allowed: > d_max = "
+                             f"{self.d_max} m")
 
 
 @dataclass(frozen=True)
@@ -103,32 +348,32 @@ class Params:
 
     scene: str = field(default="transport", metadata={"choices": SCENES, "doc": "scene to run"})
     contact: Contact = _sec(Contact, "contact law")
-    dt_fraction: float = _f(0.2, "1", "time step as a fraction of the Rayleigh time of the "
+    dt_fraction: float = param(0.2, "1", "time step as a fraction of the Rayleigh time of the "
                                       "smallest particle", "DESIGN.md s6", gt=0.0, le=100.0)
     unsafe_dt: bool = field(default=False, metadata={
         "doc": "run a time step above the stability limit (under the energy watchdog)"})
-    hertz_steps_per_contact: float = _f(10.0, "1", "the Hertz limit resolves the shortest "
+    hertz_steps_per_contact: float = param(10.0, "1", "the Hertz limit resolves the shortest "
                                         "contact by this many steps: dt_H = t_c / n",
                                         gt=1.0, le=1e4)
-    impact_velocity: float = _f(1.0, "m/s", "relative impact speed for the Hertz contact "
+    impact_velocity: float = param(1.0, "m/s", "relative impact speed for the Hertz contact "
                                 "duration of the time-step limit", gt=0.0, le=1e3)
-    skin: float = _f(0.1e-3, "m", "neighbour-list skin (rebuild when a particle moved skin/2)",
+    skin: float = param(0.1e-3, "m", "neighbour-list skin (rebuild when a particle moved skin/2)",
                      "LIGGGHTS deck", gt=0.0, le=0.1)
-    overlap_tolerance: float = _f(0.01, "1", "largest initial overlap accepted, as a fraction of "
+    overlap_tolerance: float = param(0.01, "1", "largest initial overlap accepted, as a fraction of "
                                   "the smaller radius", ge=0.0, le=0.5)
-    watchdog_interval: int = _f(100, "1", "steps between kinetic-energy checks", ge=1, le=10**7)
-    watchdog_factor: float = _f(10.0, "1", "stop when the kinetic energy grows by more than "
+    watchdog_interval: int = param(100, "1", "steps between kinetic-energy checks", ge=1, le=10**7)
+    watchdog_factor: float = param(10.0, "1", "stop when the kinetic energy grows by more than "
                                 "this factor (plus the scene's energy scale) between checks",
                                 gt=1.0, le=1e12)
-    checkpoint_interval: int = _f(0, "1", "steps between checkpoints (0 = none)", ge=0,
+    checkpoint_interval: int = param(0, "1", "steps between checkpoints (0 = none)", ge=0,
                                   le=10 ** 9)
-    frame_interval: int = _f(0, "1", "steps between VTU frames (0 = none)", ge=0, le=10 ** 9)
-    series_interval: int = _f(500, "1", "steps between time-series samples", ge=1, le=10 ** 9)
+    frame_interval: int = param(0, "1", "steps between VTU frames (0 = none)", ge=0, le=10 ** 9)
+    series_interval: int = param(500, "1", "steps between time-series samples", ge=1, le=10 ** 9)
     output_dir: str = field(default="", metadata={
         "doc": "folder for frames, checkpoints and time series during the run (empty = none; "
                "the pipeline sets the run folder)"})
-    seed: int = _f(15485863, "1", "random seed (packing jitter)", ge=0, le=2 ** 63 - 1)
-    threads: int = _f(1, "1", "numba threads (0 = all cores)", ge=0, le=1024)
+    seed: int = param(15485863, "1", "random seed (packing jitter)", ge=0, le=2 ** 63 - 1)
+    threads: int = param(1, "1", "numba threads (0 = all cores)", ge=0, le=1024)
     chip: Material = _sec(Material, "chip material (DESIGN.md s6 reference chip)")
     steel: Material = _sec(lambda: Material(density=7850.0, youngs_modulus=2 * 7.9e10 * 1.3,
                                             poisson_ratio=0.3),
@@ -141,14 +386,14 @@ class Params:
                                   "chip-borehole (rock = chip material) pair (DESIGN.md s6)")
     tool: Tool = _sec(Tool, "tool kinematics (prescribed values)")
     box_settle: BoxSettle = _sec(BoxSettle, "scene box_settle (LIGGGHTS peer)")
-    gravity: float = _f(1.63, "m/s^2", "gravity along -z (transport scene; lunar)",
+    gravity: float = param(1.63, "m/s^2", "gravity along -z (transport scene; lunar)",
                         "DESIGN.md s6", ge=0.0, le=100.0)
     auger: Auger = _sec(Auger, "the reference auger (transport scene)")
     transport: Transport = _sec(Transport, "scene transport (auger in its borehole, K_re)")
     repose: Repose = _sec(Repose, "scene repose (heap, angle of repose, calibration)")
 
     def __post_init__(self):
-        _check_bounds(self)
+        check(self)
 
 
 PRESETS = {

@@ -268,3 +268,32 @@ def default_psd() -> TabulatedPSD:
     """Log-uniform by mass over the measured 0.1-1 mm (the least-informed curve that uses only
     the measured range; a project assumption until a sieve curve is supplied)."""
     return TabulatedPSD()
+
+
+# ---------------------------------------------------------------- from a config section
+def from_section(sec):
+    """The size distribution of a config section carrying the chip size fields
+    (`chips.params.ChipSizes`: psd, d_min, d_max, median, sigma_ln): log-uniform by mass over
+    [d_min, d_max], the truncated log-normal by mass (median, sigma_ln), or None for "mono"
+    (every chip d_max)."""
+    if sec.psd == "loguniform_mass":
+        return TabulatedPSD(sizes=(sec.d_min, sec.d_max), passing=(0.0, 1.0), basis="mass",
+                            d_min=sec.d_min, d_max=sec.d_max)
+    if sec.psd == "lognormal_mass":
+        return LogNormalPSD(median=sec.median, sigma_ln=sec.sigma_ln, basis="mass",
+                            d_min=sec.d_min, d_max=sec.d_max)
+    return None
+
+
+def chip_diameters(sec, n: int, rng: np.random.Generator) -> np.ndarray:
+    """n chip diameters of the section's size distribution (`from_section`), by number."""
+    psd = from_section(sec)
+    if psd is None:
+        return np.full(n, sec.d_max)
+    return sample_diameters(psd, n, rng)
+
+
+def chip_mean_volume(sec) -> float:
+    """Number-mean chip volume of the section's size distribution (`from_section`)."""
+    psd = from_section(sec)
+    return sphere_volume(sec.d_max) if psd is None else mean_volume(psd)

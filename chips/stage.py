@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rpud.fields import from_dict, to_dict
+
 from . import _jit, checkpoint
 from .engine import Simulation, Watchdog
 from .materials import pair_table
@@ -130,25 +132,6 @@ class Result:
         return out
 
 
-# ---------------------------------------------------------------- params <-> dict
-def params_to_dict(p) -> dict:
-    return dataclasses.asdict(p)
-
-
-def params_from_dict(cls, d: dict):
-    kw = {}
-    default = cls()
-    for f in dataclasses.fields(cls):
-        if f.name not in d:
-            continue
-        cur = getattr(default, f.name)
-        if dataclasses.is_dataclass(cur):
-            kw[f.name] = params_from_dict(type(cur), d[f.name])
-        else:
-            kw[f.name] = d[f.name]
-    return cls(**kw)
-
-
 # ---------------------------------------------------------------- runner
 class _Series:
     """Observer sampling t, kinetic energy and zmax every `interval` steps."""
@@ -202,7 +185,7 @@ class _Runner:
         if self.out is None:
             return None
         self.out.mkdir(parents=True, exist_ok=True)
-        meta = {"params": params_to_dict(self.params), "phase": self.phase,
+        meta = {"params": to_dict(self.params), "phase": self.phase,
                 "done_in_phase": self.done_in_phase + self._chunk_done(),
                 "phase_wall": self.phase_wall, "limits": self.limits,
                 "warnings": self.warnings, "rng_state": self.rng_state,
@@ -340,7 +323,7 @@ def resume(checkpoint_path, *, progress=None, threads: int | None = None,
         pd["output_dir"] = output_dir
     if threads is not None:
         pd["threads"] = threads
-    params = params_from_dict(Params, pd)
+    params = from_dict(Params, pd)
     if params.scene == "box_settle":
         mats = [params.box_settle.material]
     else:  # pragma: no cover

@@ -396,8 +396,10 @@ def resolve(stage_params: dict[str, type], *, file: str | Path | None = None,
 
 
 # --------------------------------------------------------------------------- reference docs
-def describe(cls: type, path: str = "") -> list[dict]:
-    """Flatten a params dataclass into rows (key, type, default, unit, allowed, doc, source)."""
+def describe(cls: type, path: str = "", defaults: Any = None) -> list[dict]:
+    """Flatten a params dataclass into rows (key, type, default, unit, allowed, doc, source).
+    ``defaults``: the section's default instance when it is nested in another section (the
+    parent's default factory may set other values than the class's own, e.g. chips.steel)."""
     rows = []
     hints = _hints(cls)
     for f in dataclasses.fields(cls):
@@ -406,9 +408,9 @@ def describe(cls: type, path: str = "") -> list[dict]:
         key = f"{path}.{f.name}" if path else f.name
         tp = hints[f.name]
         meta = dict(f.metadata)
-        default = _field_default(f)
+        default = _field_default(f) if defaults is None else getattr(defaults, f.name)
         if _is_dataclass_type(tp):
-            rows.extend(describe(tp, key))
+            rows.extend(describe(tp, key, default if dataclasses.is_dataclass(default) else None))
             continue
         origin = typing.get_origin(tp)
         args = typing.get_args(tp)

@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -55,91 +55,13 @@ from ..engine import Simulation, Watchdog
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import Interaction, pair_table
 from ..timestep import check_dt, rayleigh_time, time_step_limits
-from .transport import PSD_KINDS, Sink, _check, _f
+from ..params import DOMAINS, Repose
+from .transport import Sink
 
-SHAPES = ("spheres", "clumps")
-CLUMP_SHAPES = ("triangle", "line")
-#: symmetry domains: the wedge angle simulated (rad) and how many mirror copies make the heap
-DOMAINS = {"full": (2.0 * math.pi, 1), "half": (math.pi, 2), "quarter": (0.5 * math.pi, 4)}
-
-
-@dataclass(frozen=True)
-class Repose:
-    """Config section `chips.repose` (scene `repose`)."""
-
-    shape: str = field(default="spheres", metadata={
-        "choices": list(SHAPES), "doc": "chip particles: spheres with rolling friction, or "
-        "rigid three-sphere clumps (as chips.transport.fidelity = \"clumps\"; "
-        "chips.clumps, chips.clump_engine)"})
-    clump_shape: str = field(default="triangle", metadata={
-        "choices": list(CLUMP_SHAPES), "doc": "clumps: three spheres on an equilateral "
-        "triangle or a line (as chips.transport.clump_shape)"})
-    clump_spacing: float = _f(1.0, "1", "clumps: centre distance / sphere radius (2 = "
-                              "touching; as chips.transport.clump_spacing)", gt=0.0, le=2.0)
-    n_chips: int = _f(800, "1", "chips drawn for the pour (those that fit in the column; "
-                      "in a half or quarter domain the chips of that part of the heap)",
-                      ge=10, le=10 ** 7)
-    domain: str = field(default="full", metadata={
-        "choices": list(DOMAINS), "doc": "part of the heap simulated: the full heap, or a half "
-        "(the wedge y >= 0) or a quarter (x, y >= 0) between frictionless mirror planes "
-        "through the axis - the heap of 2 or 4 times n_chips at the cost of n_chips "
-        "(docs/chips_transport.md s5.3)"})
-    psd: str = field(default="loguniform_mass", metadata={
-        "choices": PSD_KINDS, "doc": "size distribution (as chips.transport.psd)"})
-    d_min: float = _f(0.4e-3, "m", "smallest chip", gt=0.0, le=0.1)
-    d_max: float = _f(0.6e-3, "m", "largest chip", gt=0.0, le=0.1)
-    tube_radius: float = _f(2.0e-3, "m", "radius of the tube the chips settle in", gt=0.0,
-                            le=1.0)
-    lift_speed: float = _f(0.02, "m/s", "speed at which the tube is lifted (its lower edge "
-                           "rises; 0 = removed at once: the column collapses and spreads, "
-                           "angles 13-17 deg instead of 24 deg at 0.03 m/s)", ge=0.0, le=100.0)
-    pour_height: float = _f(0.0, "m", "height above the plate where the insertion column "
-                            "starts", ge=0.0, le=1.0)
-    column_solid_fraction: float = _f(0.25, "1", "solid fraction the column is drawn at "
-                                      "(sets its height)", gt=0.0, le=0.4)
-    plate_friction: float = _f(0.8, "1", "chip-plate sliding friction (chip_rock's 0.8: a "
-                               "rock plate)", "DESIGN.md s6", ge=0.0, le=10.0)
-    plate_rolling_friction: float = _f(1.0, "1", "chip-plate rolling friction: high, a rough "
-                                       "plate that stops the base chips (with chip_rock's 0.1 "
-                                       "the base chips roll away on the plate and the heap "
-                                       "spreads flat: measured < 2 deg)", ge=0.0, le=10.0)
-    base_cover: float = _f(0.0, "1", "rough base: fraction of the plate area (disk of "
-                           "base_radius) covered by one layer of glued chips (fixed spheres of "
-                           "the PSD, random non-overlapping, resting on the plate; 0 = the "
-                           "smooth plate)", ge=0.0, le=0.5)
-    base_radius: float = _f(0.0, "m", "radius of the glued layer (0 = 3 tube radii)", ge=0.0,
-                            le=1.0)
-    dt_fraction: float = _f(0.1, "1", "time step of the pour as a fraction of the Rayleigh "
-                            "time (at the stage's 0.2 a collapsing column spreads about twice "
-                            "as far: docs/chips_transport.md)", gt=0.0, le=1.0)
-    gravity: float = _f(9.81, "m/s^2", "gravity of the test (cohesionless heaps: the angle "
-                        "does not depend on g)", gt=0.0, le=1000.0)
-    v_stop: float = _f(5e-3, "m/s", "the heap has settled when the fastest chip is slower",
-                       gt=0.0, le=10.0)
-    t_max: float = _f(1.0, "s", "longest pour", gt=0.0, le=100.0)
-
-    def __post_init__(self):
-        _check(self)
-        if not self.d_max >= self.d_min:
-            raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
-        if self.domain != "full" and self.base_cover > 0:
-            raise ValueError(f"base_cover = {self.base_cover} with domain = {self.domain!r}: "
-                             "allowed: base_cover = 0 (the glued layer is not built for a "
-                             "symmetry domain) or domain = \"full\"")
-        if not self.tube_radius > self.d_max:
-            raise ValueError(f"tube_radius = {self.tube_radius} m: allowed: > d_max = "
-                             f"{self.d_max} m")
 
 
 def _diameters(sec, n, rng):
-    if sec.psd == "mono":
-        return np.full(n, sec.d_max)
-    if sec.psd == "lognormal_mass":
-        psd = P.LogNormalPSD(basis="mass", d_min=sec.d_min, d_max=sec.d_max)
-    else:
-        psd = P.TabulatedPSD(sizes=(sec.d_min, sec.d_max), passing=(0.0, 1.0), basis="mass",
-                             d_min=sec.d_min, d_max=sec.d_max)
-    return P.sample_diameters(psd, n, rng)
+    return P.chip_diameters(sec, n, rng)
 
 
 class _Chips:

@@ -53,9 +53,11 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+
+from rpud.fields import from_dict, to_dict
 
 from .. import auger as A
 from .. import metrics as M
@@ -66,137 +68,11 @@ from ..engine import Simulation, Watchdog
 from ..kernels import auger_walls as ka
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import pair_table
-from ..schema import _check_bounds as _check
-from ..schema import _f
+from ..params import Auger, Transport
 from ..timestep import check_dt, rayleigh_time, time_step_limits
 from ..tool import AugerWall
 
-FIDELITIES = ["spheres", "clumps", "bonded"]
-PSD_KINDS = ["loguniform_mass", "lognormal_mass", "mono"]
 MAT_CHIP, MAT_STEEL, MAT_ROCK = 0, 1, 2
-
-
-@dataclass(frozen=True)
-class Auger:
-    """Config section `chips.auger`: the reference auger (DESIGN.md s6). The flute bottom's
-    height is set by the scene (tool clears the hole bottom by `transport.clearance`)."""
-
-    shaft_diameter: float = _f(1.0e-3, "m", "shaft (core) diameter", "DESIGN.md s6",
-                               gt=0.0, le=0.5)
-    outer_diameter: float = _f(3.0e-3, "m", "outer diameter of the flight", "DESIGN.md s6",
-                               gt=0.0, le=0.5)
-    flight_thickness: float = _f(0.25e-3, "m", "flight thickness along the axis",
-                                 "DESIGN.md s6", gt=0.0, le=0.5)
-    lift_angle_deg: float = _f(20.0, "deg", "lift angle at the outer radius (pitch = pi D "
-                               "tan alpha)", "DESIGN.md s6", gt=0.0, lt=90.0)
-    flute_length: float = _f(12.0e-3, "m", "axial length of the flight", "DESIGN.md s6",
-                             gt=0.0, le=10.0)
-    handedness: int = _f(1, "1", "+1 right-handed flight, -1 left-handed", ge=-1, le=1)
-    tip_length: float = _f(0.0, "m", "conical tip below the flute (0 = flat end)", ge=0.0,
-                           le=0.5)
-
-    def __post_init__(self):
-        _check(self)
-        self.geometry(0.0)   # geometry checks (flight thicker than the pitch, ...)
-
-    def geometry(self, z_bottom: float) -> A.AugerGeometry:
-        return A.AugerGeometry(shaft_diameter=self.shaft_diameter,
-                               outer_diameter=self.outer_diameter,
-                               flight_thickness=self.flight_thickness,
-                               lift_angle_deg=self.lift_angle_deg,
-                               flute_length=self.flute_length, z_bottom=z_bottom,
-                               handedness=int(self.handedness), tip_length=self.tip_length)
-
-
-@dataclass(frozen=True)
-class Transport:
-    """Config section `chips.transport` (scene `transport`)."""
-
-    borehole_diameter: float = _f(3.3e-3, "m", "borehole diameter", "DESIGN.md s6",
-                                  gt=0.0, le=1.0)
-    h_bed: float = _f(4.0e-3, "m", "bed height of the initial charge", "DESIGN.md s6",
-                      gt=0.0, le=1.0)
-    z_d: float = _f(0.0, "m", "discharge height of K_re (0 = h_bed)", "DESIGN.md s6",
-                    ge=0.0, le=10.0)
-    t_end: float = _f(3.0, "s", "simulated time", "DESIGN.md s6", gt=0.0, le=1e3)
-    fidelity: str = field(default="spheres", metadata={
-        "choices": FIDELITIES, "doc": "chip particles: spheres with rolling friction, or "
-        "rigid three-sphere clumps (chips.clumps; chips/scenes/transport_clumps.py), or "
-        "bonded three-sphere agglomerates (chips.bonds; chips/scenes/transport_bonded.py)"})
-    clump_shape: str = field(default="triangle", metadata={
-        "choices": ["triangle", "line"], "doc": "clumps and bonded chips: three spheres on an "
-        "equilateral triangle or a line"})
-    clump_spacing: float = _f(1.0, "1", "clumps: centre distance / sphere radius (2 = "
-                              "touching; bonded chips always touch)", gt=0.0, le=2.0)
-    bond_normal_stiffness: float = _f(1e9, "N/m^3", "bonded chips: normal stiffness per area",
-                                      "DESIGN.md s6", gt=0.0, le=1e18)
-    bond_shear_stiffness: float = _f(1e9, "N/m^3", "bonded chips: shear stiffness per area",
-                                     "DESIGN.md s6", gt=0.0, le=1e18)
-    bond_normal_strength: float = _f(1e5, "Pa", "bonded chips: critical normal stress",
-                                     "DESIGN.md s6", gt=0.0, le=1e10)
-    bond_shear_strength: float = _f(1e5, "Pa", "bonded chips: critical shear stress",
-                                    "DESIGN.md s6", gt=0.0, le=1e10)
-    bond_scale: float = _f(0.8, "1", "bonded chips: bonded-disk radius / sphere radius",
-                           "DESIGN.md s6", gt=0.0, le=1.0)
-    psd: str = field(default="loguniform_mass", metadata={
-        "choices": PSD_KINDS, "doc": "size distribution: log-uniform by mass over [d_min, "
-        "d_max] (chips.psd.default_psd), log-normal by mass (median, sigma_ln), or mono "
-        "(every chip d_max)", "source": "docs/chips_particles.md"})
-    d_min: float = _f(0.3e-3, "m", "PSD truncation: smallest chip (the measured range starts "
-                      "at 0.1 mm; d_min sets dt and the chip count - a charted choice, "
-                      "docs/chips_transport.md)", "DESIGN.md s6", gt=0.0, le=0.1)
-    d_max: float = _f(1.0e-3, "m", "PSD truncation: largest chip", "DESIGN.md s6",
-                      gt=0.0, le=0.1)
-    median: float = _f(0.4e-3, "m", "log-normal PSD: mass median d50", gt=0.0, le=0.1)
-    sigma_ln: float = _f(0.6, "1", "log-normal PSD: standard deviation of ln d", gt=0.0, le=5.0)
-    clearance: float = _f(0.0, "m", "gap between the tool end and the hole bottom at the "
-                          "tool's lowest point (0 = d_max: a chip caught under the tool end is "
-                          "pushed, never crushed - rigid chips have no crushing model; with "
-                          "0.05 mm the paper clump run blew up at 0.03 s)", ge=0.0, le=0.1)
-    exit_height: float = _f(0.0, "m", "chips whose centre rises above this height have left "
-                            "the flute (0 = top of the flight at rest)", ge=0.0, le=10.0)
-    fill_factor: float = _f(2.0, "1", "insertion column height / h_bed (packing)", ge=1.0,
-                            le=20.0)
-    insert_tries: int = _f(300, "1", "random tries per chip of the insertion", ge=1,
-                           le=100000)
-    settle_gravity: float = _f(25.0, "m/s^2", "gravity of the rain-and-settle packing (tool "
-                               "at rest)", gt=0.0, le=1000.0)
-    settle_v_stop: float = _f(5e-3, "m/s", "settling ends when the fastest chip is slower",
-                              gt=0.0, le=10.0)
-    settle_time_max: float = _f(0.3, "s", "longest settling time", gt=0.0, le=100.0)
-    settle_ramp: float = _f(0.01, "s", "packing: time of the quasi-static gravity ramp from "
-                            "settle_gravity to the run's gravity, and of the rest after it",
-                            gt=0.0, le=10.0)
-    sample_dt: float = _f(2e-3, "s", "interval of the K_re / torque / trajectory samples "
-                          "(also of the discharge check)", gt=0.0, le=10.0)
-    n_tracked: int = _f(8, "1", "chips whose trajectories are recorded", ge=0, le=10000)
-    frame_dt: float = _f(0.05, "s", "interval of the VTU frames coloured by axial velocity "
-                         "(written to <output_dir>/frames with transport.pvd; the pipeline sets "
-                         "output_dir to the run folder; 0 = none; spheres and bonded chips)",
-                         ge=0.0, le=100.0)
-    crush_overlap: float = _f(0.0, "1", "crushing rule: a chip sphere whose deepest contact "
-                              "(with a chip, the hole bottom or the wall) exceeds this fraction "
-                              "of its radius is crushed - removed from the flow and counted as "
-                              "fines left in the hole (not removed; summary crushed / "
-                              "crushed_mass_kg); 0 = off (the summary still reports the deepest "
-                              "contact and warns above 0.25; docs/chips_checkpoint.md, Watchdog "
-                              "case)", ge=0.0, le=2.0)
-    n_summary: int = _f(200, "1", "largest number of K_re(t) samples in the summary "
-                        "(decimated; the CSV keeps all)", ge=2, le=100000)
-
-    def __post_init__(self):
-        _check(self)
-        if not self.d_max >= self.d_min:
-            raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
-
-    def size_distribution(self):
-        if self.psd == "loguniform_mass":
-            return P.TabulatedPSD(sizes=(self.d_min, self.d_max), passing=(0.0, 1.0),
-                                  basis="mass", d_min=self.d_min, d_max=self.d_max)
-        if self.psd == "lognormal_mass":
-            return P.LogNormalPSD(median=self.median, sigma_ln=self.sigma_ln, basis="mass",
-                                  d_min=self.d_min, d_max=self.d_max)
-        return None
 
 
 # ------------------------------------------------------------------------ motion
@@ -383,7 +259,7 @@ def build_world(params, sec: Transport, auger: Auger, motion) -> World:
     ptab = pair_table(mats, {(0, 0): params.chip_chip, (0, 1): params.chip_steel,
                              (0, 2): params.chip_rock})
     zb = (sec.clearance if sec.clearance > 0 else sec.d_max) - z_tool_min(motion, sec.t_end)
-    geom = auger.geometry(zb)
+    geom = A.AugerGeometry.of(auger, zb)
     r_hole = 0.5 * sec.borehole_diameter
     if not r_hole > geom.outer_radius:
         raise ValueError(f"borehole_diameter = {sec.borehole_diameter} m: allowed: > auger "
@@ -433,13 +309,6 @@ def _sim(params, world, x, r, motion, gravity, dt, energy_scale, measured=True, 
                      overlap_tolerance=params.overlap_tolerance, watchdog=wd,
                      augers=[aug, *hooks, sink])
     return sim, aug, sink
-
-
-def diameters(sec: Transport, n: int, rng) -> np.ndarray:
-    psd = sec.size_distribution()
-    if psd is None:
-        return np.full(n, sec.d_max)
-    return P.sample_diameters(psd, n, rng)
 
 
 def ramp_gravity(sim, sec, dt, gravity) -> int:
@@ -493,15 +362,11 @@ def pack(params, sec: Transport, world: World, z0: float, gravity: float,
     z_tool = z0 (under settle_gravity, then a quasi-static ramp to the run's `gravity` and a
     rest), trim to h_bed."""
     rng = PK.rng_for(params.seed)
-    psd = sec.size_distribution()
     h_fill = sec.fill_factor * sec.h_bed
-    if psd is None:
-        vmean = P.sphere_volume(sec.d_max)
-    else:
-        vmean = P.mean_volume(psd)
+    vmean = P.chip_mean_volume(sec)
     n = max(1, int(math.ceil(PK.annulus_volume(world.geom.shaft_radius, world.r_hole, h_fill)
                              * 0.36 / vmean)))
-    d = diameters(sec, n, rng)
+    d = P.chip_diameters(sec, n, rng)
     g = A.pack_auger(world.geom)
     placed, x = PK.insert_spheres(d, g, world.r_hole, h_fill, rng, ztool=z0,
                                   max_tries=sec.insert_tries)
@@ -899,15 +764,13 @@ class Run:
         return Path(self.output_dir) / CHECKPOINT_NAME
 
     def _common_meta(self) -> tuple[dict, dict]:
-        from ..stage import params_to_dict
-        import dataclasses as dc
         m = self.motion
         run_wall = self.run_wall
         if self.session_t0 is not None:
             run_wall += time.perf_counter() - self.session_t0
         meta = {"scene": "transport", "fidelity": self.fidelity,
-                "params": params_to_dict(self.params), "sec": dc.asdict(self.sec),
-                "auger": dc.asdict(self.auger), "gravity": self.gravity,
+                "params": to_dict(self.params), "sec": to_dict(self.sec),
+                "auger": to_dict(self.auger), "gravity": self.gravity,
                 "motion": {"amplitude_m": m.amplitude_m, "frequency_hz": m.frequency_hz,
                            "speed_rpm": m.speed_rpm, "history": m.t_s is not None},
                 "dt": self.dt, "lim": self.lim, "warnings": list(self.warnings),
@@ -1104,9 +967,9 @@ def _restore_context(meta, output_dir):
     pd = dict(meta["params"])
     if output_dir is not None:
         pd["output_dir"] = str(output_dir)
-    params = S.params_from_dict(Params, pd)
-    sec = S.params_from_dict(Transport, meta["sec"])
-    auger = S.params_from_dict(Auger, meta["auger"])
+    params = from_dict(Params, pd)
+    sec = from_dict(Transport, meta["sec"])
+    auger = from_dict(Auger, meta["auger"])
     gravity = float(meta["gravity"])
     arr = meta["arrays"]
     mo = meta["motion"]

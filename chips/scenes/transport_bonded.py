@@ -106,11 +106,10 @@ def pack(params, sec, world, z0, gravity, T, progress=None):
     rng = PK.rng_for(params.seed)
     rb = bounding_unit(sec.clump_shape)
     h_fill = sec.fill_factor * sec.h_bed
-    psd = sec.size_distribution()
-    vmean = P.sphere_volume(sec.d_max) if psd is None else P.mean_volume(psd)
+    vmean = P.chip_mean_volume(sec)
     n = max(1, int(math.ceil(PK.annulus_volume(world.geom.shaft_radius, world.r_hole, h_fill)
                              * 0.36 / (vmean * (2 * rb) ** 3))))
-    d = T.diameters(sec, n, rng)
+    d = P.chip_diameters(sec, n, rng)
     g = A.pack_auger(world.geom)
     placed, com = PK.insert_spheres(2 * rb * d, g, world.r_hole, h_fill, rng, ztool=z0,
                                     max_tries=sec.insert_tries)

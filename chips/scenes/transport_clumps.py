@@ -108,12 +108,11 @@ def pack(params, sec, world, z0, gravity, progress=None) -> Charge:
     tpl = template(sec, world.materials[T.MAT_CHIP].density)
     rb_unit = float(np.max(np.linalg.norm(tpl.offsets, axis=1) + tpl.radii)) / tpl.d_eq
     h_fill = sec.fill_factor * sec.h_bed
-    psd = sec.size_distribution()
-    vmean = P.sphere_volume(sec.d_max) if psd is None else P.mean_volume(psd)
+    vmean = P.chip_mean_volume(sec)
     # bounding spheres pack at ~0.36 of the column, the chips fill V_chip / V_bound of them
     n = max(1, int(math.ceil(PK.annulus_volume(world.geom.shaft_radius, world.r_hole, h_fill)
                              * 0.36 / (vmean * (2 * rb_unit) ** 3))))
-    d = T.diameters(sec, n, rng)
+    d = P.chip_diameters(sec, n, rng)
     g = A.pack_auger(world.geom)
     placed, x = PK.insert_spheres(2 * rb_unit * d, g, world.r_hole, h_fill, rng, ztool=z0,
                                   max_tries=sec.insert_tries)
