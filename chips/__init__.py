@@ -3,7 +3,8 @@ friction), numba kernels under an engine with one visible step order. See docs/c
 from . import _jit  # noqa: F401  (fixes the numba threading layer before any kernel compiles)
 from .engine import BlowUpError, Simulation
 from .params import PRESETS, Params
-from .stage import Result, ToolMotion, resume, solve
+from .motion import ToolMotion
+from .stage import Result, resume, solve
 
 __all__ = ["Params", "PRESETS", "solve", "resume", "Result", "ToolMotion", "Simulation",
            "BlowUpError"]

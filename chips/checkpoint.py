@@ -2,13 +2,21 @@
 contact and wall history, neighbour list and its reference positions, time, step) plus the
 runner state (params, phase, time series, RNG state; for the transport scene also the auger's
 contact history and load accumulator, the parking sink, the bonds, the discharge ledger, the
-samplers' series and the frame index - chips/scenes/transport.py), as one .npz.
+samplers' series and the frame index - chips/scenes/transport/run.py), as one .npz.
 
 Atomic: the file is written under a temporary name in the same folder, flushed and fsync'ed,
 then renamed over the old checkpoint (`os.replace`, atomic on POSIX and Windows). A run killed
 while writing leaves the previous checkpoint intact (and a stray `*.tmp.npz`, overwritten by the
 next write). A truncated archive cannot be opened (the zip directory is written last): `load`
-refuses it, and any file of another format, with a ValueError."""
+refuses it, and any file of another format, with a ValueError.
+
+Resume (`restore_simulation`, the one resume of an engine for every scene): the engine is
+rebuilt from its state, the rigid-body arrays of a clump engine (`CLUMP_STATE`) are put back,
+and the stored neighbour list is checked once, independently of the engine's cell search
+(`missing_touching_pairs`, a kd-tree; owner-aware, since a clump's list leaves out the pairs
+inside a clump): a list that misses a touching pair is rebuilt (the continuation is then
+correct but no longer bit-identical, said in the warnings). `Checkpointer` is the observer that
+writes a run's checkpoint every `interval` steps."""
 from __future__ import annotations
 
 import json
@@ -18,6 +26,11 @@ from pathlib import Path
 import numpy as np
 
 FORMAT = "rpud-chips-checkpoint/2"
+#: the checkpoint's file name in a run's output folder
+CHECKPOINT_NAME = "chips_checkpoint.npz"
+#: the rigid-body arrays of a ClumpSimulation beyond the engine's own state
+CLUMP_STATE = ("com", "quat", "bmass", "binv", "binertia", "vel", "lw", "frozen", "owner_id",
+               "offsets_id", "omega", "bforce", "btorque", "_own", "_off")
 
 
 def save(path, sim_state: dict, meta: dict) -> Path:
@@ -30,6 +43,7 @@ def save(path, sim_state: dict, meta: dict) -> Path:
         arrays[f"run__{k}"] = np.asarray(v)
     arrays["meta_json"] = np.array(json.dumps(meta))
     arrays["format"] = np.array(FORMAT)
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp.npz")
     with open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
@@ -95,3 +109,55 @@ def missing_touching_pairs(x, r, rowptr, nbr, half: bool, owner=None) -> int:
         have = rows * n + cols
         want = np.concatenate([i * n + j, j * n + i])
     return int(np.count_nonzero(~np.isin(want, have)))
+
+
+class Checkpointer:
+    """Observer: `write()` every `interval` steps (chips.checkpoint_interval)."""
+
+    def __init__(self, write, interval: int):
+        self.write = write
+        self.interval = interval
+
+    def __call__(self, sim):
+        self.write()
+
+
+def clump_arrays(sim) -> dict:
+    """The rigid-body arrays of a ClumpSimulation for a checkpoint (`CLUMP_STATE`)."""
+    return {"clump" + k: getattr(sim, k) for k in CLUMP_STATE}
+
+
+_UNCHECKED: dict = {}
+
+
+def _unchecked(cls):
+    """`cls` whose `from_state` keeps the stored list as it is (the one check is ours)."""
+    if cls not in _UNCHECKED:
+        _UNCHECKED[cls] = type("Resumed" + cls.__name__, (cls,),
+                               {"_verify_list": lambda self: None,
+                                "__doc__": f"A {cls.__name__} resumed from a checkpoint "
+                                           "(chips.checkpoint.restore_simulation)."})
+    return _UNCHECKED[cls]
+
+
+def restore_simulation(cls, sim_state: dict, materials, *, threads=None, hooks=(),
+                       arrays=None, warnings=None):
+    """The engine of class `cls` (Simulation or ClumpSimulation) as `sim_state` (and, for a
+    clump engine, the `clump_arrays` in `arrays`) stored it, with the engine `hooks`, its
+    neighbour list checked once (module docstring). A rebuilt list is reported in `warnings`."""
+    sim = _unchecked(cls).from_state(sim_state, materials, threads=threads, augers=hooks)
+    owner = None
+    if arrays is not None and "clumpcom" in arrays:
+        for k in CLUMP_STATE:
+            a = arrays["clump" + k]
+            setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen"
+                                                 else a.dtype))
+        sim.nb = int(sim.com.shape[0])
+        owner = sim.owner_id[sim.ids]
+    miss = missing_touching_pairs(sim.x, sim.r, sim.rowptr, sim.nbr, sim._list_half, owner)
+    if miss:
+        sim.rebuild()
+        if warnings is not None:
+            warnings.append(f"resume: the stored neighbour list missed {miss} touching pairs; "
+                            "rebuilt (the continuation is correct but not bit-identical)")
+    return sim

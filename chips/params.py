@@ -65,12 +65,12 @@ class BoxSettle:
     radius: float = param(0.25e-3, "m", "sphere radius", "LIGGGHTS deck", gt=0.0, le=0.1)
     spacing: float = param(0.6e-3, "m", "lattice spacing a", "LIGGGHTS deck", gt=0.0, le=0.5)
     jitter: float = param(0.04e-3, "m", "max uniform random displacement per axis",
-                       "LIGGGHTS deck", ge=0.0, le=0.1)
+                          "LIGGGHTS deck", ge=0.0, le=0.1)
     gravity: float = param(1.63, "m/s^2", "gravity (along -z)", "LIGGGHTS deck", ge=0.0, le=100.0)
     n_settle: int = param(30000, "1", "steps of phase 1 (fall and compaction)", "LIGGGHTS deck",
-                       ge=0, le=10 ** 9)
+                          ge=0, le=10 ** 9)
     n_dense: int = param(20000, "1", "steps of phase 2 (dense bed; the speed figure)",
-                      "LIGGGHTS deck", ge=0, le=10 ** 9)
+                         "LIGGGHTS deck", ge=0, le=10 ** 9)
     material: Material = _sec(lambda: Material(density=2700.0, youngs_modulus=5.0e7,
                                                poisson_ratio=0.3),
                               "particle and wall material (LIGGGHTS deck: rho 2700, E 5e7, nu 0.3)")
@@ -101,12 +101,12 @@ class Tool:
                "impact stage, or its sampled z_tool(t) history (repeated periodically when "
                "shorter than t_end)"})
     amplitude: float = param(0.3e-3, "m", "axial vibration amplitude", "DESIGN.md s6",
-                          ge=0.0, le=0.01)
+                             ge=0.0, le=0.01)
     frequency: float = param(50.0, "Hz", "axial vibration frequency", "DESIGN.md s6",
-                          ge=0.0, le=1e5)
+                             ge=0.0, le=1e5)
     speed_rpm: float = param(120.0, "r/min", "rotation speed in the drilling sense (> 0 lifts "
-                          "chips for the flight's handedness; < 0 turns backwards)",
-                          "DESIGN.md s6", ge=-1e5, le=1e5)
+                             "chips for the flight's handedness; < 0 turns backwards)",
+                             "DESIGN.md s6", ge=-1e5, le=1e5)
 
     def __post_init__(self):
         check(self)
@@ -160,6 +160,12 @@ class Auger:
 # (chips.transport.d_min, chips.repose.d_min, ...): each field is declared here once, the
 # sections choose where it stands and its size defaults. `chips.psd.from_section` turns it into
 # the size distribution, `chips.psd.chip_diameters` samples it.
+def particles_field(choices, more: str):
+    return field(default="spheres", metadata={
+        "choices": choices, "doc": "chip particles: spheres with rolling friction, or rigid "
+        f"three-sphere clumps (chips.clumps, chips.clump_engine), {more}"})
+
+
 def clump_shape_field():
     return field(default="triangle", metadata={
         "choices": CLUMP_SHAPES, "doc": "clumps and bonded chips: three spheres on an "
@@ -214,10 +220,8 @@ class Transport(ChipSizes):
     z_d: float = param(0.0, "m", "discharge height of K_re (0 = h_bed)", "DESIGN.md s6",
                        ge=0.0, le=10.0)
     t_end: float = param(3.0, "s", "simulated time", "DESIGN.md s6", gt=0.0, le=1e3)
-    fidelity: str = field(default="spheres", metadata={
-        "choices": FIDELITIES, "doc": "chip particles: spheres with rolling friction, or "
-        "rigid three-sphere clumps (chips.clumps, chips.clump_engine), or bonded three-sphere "
-        "agglomerates (chips.bonds) - chips/scenes/transport/fidelity.py"})
+    fidelity: str = particles_field(FIDELITIES, "or bonded three-sphere agglomerates "
+                                    "(chips.bonds) - chips/scenes/transport/fidelity.py")
     clump_shape: str = clump_shape_field()
     clump_spacing: float = clump_spacing_field()
     bond_normal_stiffness: float = param(1e9, "N/m^3", "bonded chips: normal stiffness per "
@@ -238,39 +242,39 @@ class Transport(ChipSizes):
     median: float = median_field()
     sigma_ln: float = sigma_ln_field()
     clearance: float = param(0.0, "m", "gap between the tool end and the hole bottom at the "
-                          "tool's lowest point (0 = d_max: a chip caught under the tool end is "
-                          "pushed, never crushed - rigid chips have no crushing model; with "
-                          "0.05 mm the paper clump run blew up at 0.03 s)", ge=0.0, le=0.1)
+                             "tool's lowest point (0 = d_max: a chip caught under the tool end is "
+                             "pushed, never crushed - rigid chips have no crushing model; with "
+                             "0.05 mm the paper clump run blew up at 0.03 s)", ge=0.0, le=0.1)
     exit_height: float = param(0.0, "m", "chips whose centre rises above this height have left "
-                            "the flute (0 = top of the flight at rest)", ge=0.0, le=10.0)
+                               "the flute (0 = top of the flight at rest)", ge=0.0, le=10.0)
     fill_factor: float = param(2.0, "1", "insertion column height / h_bed (packing)", ge=1.0,
-                            le=20.0)
+                               le=20.0)
     insert_tries: int = param(300, "1", "random tries per chip of the insertion", ge=1,
-                           le=100000)
+                              le=100000)
     settle_gravity: float = param(25.0, "m/s^2", "gravity of the rain-and-settle packing (tool "
-                               "at rest)", gt=0.0, le=1000.0)
+                                  "at rest)", gt=0.0, le=1000.0)
     settle_v_stop: float = param(5e-3, "m/s", "settling ends when the fastest chip is slower",
-                              gt=0.0, le=10.0)
+                                 gt=0.0, le=10.0)
     settle_time_max: float = param(0.3, "s", "longest settling time", gt=0.0, le=100.0)
     settle_ramp: float = param(0.01, "s", "packing: time of the quasi-static gravity ramp from "
-                            "settle_gravity to the run's gravity, and of the rest after it",
-                            gt=0.0, le=10.0)
+                               "settle_gravity to the run's gravity, and of the rest after it",
+                               gt=0.0, le=10.0)
     sample_dt: float = param(2e-3, "s", "interval of the K_re / torque / trajectory samples "
-                          "(also of the discharge check)", gt=0.0, le=10.0)
+                             "(also of the discharge check)", gt=0.0, le=10.0)
     n_tracked: int = param(8, "1", "chips whose trajectories are recorded", ge=0, le=10000)
     frame_dt: float = param(0.05, "s", "interval of the VTU frames coloured by axial velocity "
-                         "(written to <output_dir>/frames with transport.pvd; the pipeline sets "
-                         "output_dir to the run folder; 0 = none; spheres and bonded chips)",
-                         ge=0.0, le=100.0)
+                            "(written to <output_dir>/frames with transport.pvd; the pipeline sets "
+                            "output_dir to the run folder; 0 = none; spheres and bonded chips)",
+                            ge=0.0, le=100.0)
     crush_overlap: float = param(0.0, "1", "crushing rule: a chip sphere whose deepest contact "
-                              "(with a chip, the hole bottom or the wall) exceeds this fraction "
-                              "of its radius is crushed - removed from the flow and counted as "
-                              "fines left in the hole (not removed; summary crushed / "
-                              "crushed_mass_kg); 0 = off (the summary still reports the deepest "
-                              "contact and warns above 0.25; docs/chips_checkpoint.md, Watchdog "
-                              "case)", ge=0.0, le=2.0)
+                                 "(with a chip, the hole bottom or the wall) exceeds this fraction "
+                                 "of its radius is crushed - removed from the flow and counted as "
+                                 "fines left in the hole (not removed; summary crushed / "
+                                 "crushed_mass_kg); 0 = off (the summary still reports the deepest "
+                                 "contact and warns above 0.25; docs/chips_checkpoint.md, Watchdog "
+                                 "case)", ge=0.0, le=2.0)
     n_summary: int = param(200, "1", "largest number of K_re(t) samples in the summary "
-                        "(decimated; the CSV keeps all)", ge=2, le=100000)
+                           "(decimated; the CSV keeps all)", ge=2, le=100000)
 
     def __post_init__(self):
         check(self)
@@ -281,15 +285,12 @@ class Transport(ChipSizes):
 class Repose(ChipSizes):
     """Config section `chips.repose` (scene `repose`)."""
 
-    shape: str = field(default="spheres", metadata={
-        "choices": SHAPES, "doc": "chip particles: spheres with rolling friction, or "
-        "rigid three-sphere clumps (as chips.transport.fidelity = \"clumps\"; "
-        "chips.clumps, chips.clump_engine)"})
+    shape: str = particles_field(SHAPES, "as chips.transport.fidelity")
     clump_shape: str = clump_shape_field()
     clump_spacing: float = clump_spacing_field()
     n_chips: int = param(800, "1", "chips drawn for the pour (those that fit in the column; "
-                      "in a half or quarter domain the chips of that part of the heap)",
-                      ge=10, le=10 ** 7)
+                         "in a half or quarter domain the chips of that part of the heap)",
+                         ge=10, le=10 ** 7)
     domain: str = field(default="full", metadata={
         "choices": tuple(DOMAINS), "doc": "part of the heap simulated: the full heap, or a half "
         "(the wedge y >= 0) or a quarter (x, y >= 0) between frictionless mirror planes "
@@ -301,33 +302,33 @@ class Repose(ChipSizes):
     median: float = median_field()
     sigma_ln: float = sigma_ln_field()
     tube_radius: float = param(2.0e-3, "m", "radius of the tube the chips settle in", gt=0.0,
-                            le=1.0)
+                               le=1.0)
     lift_speed: float = param(0.02, "m/s", "speed at which the tube is lifted (its lower edge "
-                           "rises; 0 = removed at once: the column collapses and spreads, "
-                           "angles 13-17 deg instead of 24 deg at 0.03 m/s)", ge=0.0, le=100.0)
+                              "rises; 0 = removed at once: the column collapses and spreads, "
+                              "angles 13-17 deg instead of 24 deg at 0.03 m/s)", ge=0.0, le=100.0)
     pour_height: float = param(0.0, "m", "height above the plate where the insertion column "
-                            "starts", ge=0.0, le=1.0)
+                               "starts", ge=0.0, le=1.0)
     column_solid_fraction: float = param(0.25, "1", "solid fraction the column is drawn at "
-                                      "(sets its height)", gt=0.0, le=0.4)
+                                         "(sets its height)", gt=0.0, le=0.4)
     plate_friction: float = param(0.8, "1", "chip-plate sliding friction (chip_rock's 0.8: a "
-                               "rock plate)", "DESIGN.md s6", ge=0.0, le=10.0)
+                                  "rock plate)", "DESIGN.md s6", ge=0.0, le=10.0)
     plate_rolling_friction: float = param(1.0, "1", "chip-plate rolling friction: high, a rough "
-                                       "plate that stops the base chips (with chip_rock's 0.1 "
-                                       "the base chips roll away on the plate and the heap "
-                                       "spreads flat: measured < 2 deg)", ge=0.0, le=10.0)
+                                          "plate that stops the base chips (with chip_rock's 0.1 "
+                                          "the base chips roll away on the plate and the heap "
+                                          "spreads flat: measured < 2 deg)", ge=0.0, le=10.0)
     base_cover: float = param(0.0, "1", "rough base: fraction of the plate area (disk of "
-                           "base_radius) covered by one layer of glued chips (fixed spheres of "
-                           "the PSD, random non-overlapping, resting on the plate; 0 = the "
-                           "smooth plate)", ge=0.0, le=0.5)
+                              "base_radius) covered by one layer of glued chips (fixed spheres of "
+                              "the PSD, random non-overlapping, resting on the plate; 0 = the "
+                              "smooth plate)", ge=0.0, le=0.5)
     base_radius: float = param(0.0, "m", "radius of the glued layer (0 = 3 tube radii)", ge=0.0,
-                            le=1.0)
+                               le=1.0)
     dt_fraction: float = param(0.1, "1", "time step of the pour as a fraction of the Rayleigh "
-                            "time (at the stage's 0.2 a collapsing column spreads about twice "
-                            "as far: docs/chips_transport.md)", gt=0.0, le=1.0)
+                               "time (at the stage's 0.2 a collapsing column spreads about twice "
+                               "as far: docs/chips_transport.md)", gt=0.0, le=1.0)
     gravity: float = param(9.81, "m/s^2", "gravity of the test (cohesionless heaps: the angle "
-                        "does not depend on g)", gt=0.0, le=1000.0)
+                           "does not depend on g)", gt=0.0, le=1000.0)
     v_stop: float = param(5e-3, "m/s", "the heap has settled when the fastest chip is slower",
-                       gt=0.0, le=10.0)
+                          gt=0.0, le=10.0)
     t_max: float = param(1.0, "s", "longest pour", gt=0.0, le=100.0)
 
     def __post_init__(self):
@@ -349,24 +350,24 @@ class Params:
     scene: str = field(default="transport", metadata={"choices": SCENES, "doc": "scene to run"})
     contact: Contact = _sec(Contact, "contact law")
     dt_fraction: float = param(0.2, "1", "time step as a fraction of the Rayleigh time of the "
-                                      "smallest particle", "DESIGN.md s6", gt=0.0, le=100.0)
+                               "smallest particle", "DESIGN.md s6", gt=0.0, le=100.0)
     unsafe_dt: bool = field(default=False, metadata={
         "doc": "run a time step above the stability limit (under the energy watchdog)"})
     hertz_steps_per_contact: float = param(10.0, "1", "the Hertz limit resolves the shortest "
-                                        "contact by this many steps: dt_H = t_c / n",
-                                        gt=1.0, le=1e4)
+                                           "contact by this many steps: dt_H = t_c / n",
+                                           gt=1.0, le=1e4)
     impact_velocity: float = param(1.0, "m/s", "relative impact speed for the Hertz contact "
-                                "duration of the time-step limit", gt=0.0, le=1e3)
+                                   "duration of the time-step limit", gt=0.0, le=1e3)
     skin: float = param(0.1e-3, "m", "neighbour-list skin (rebuild when a particle moved skin/2)",
-                     "LIGGGHTS deck", gt=0.0, le=0.1)
-    overlap_tolerance: float = param(0.01, "1", "largest initial overlap accepted, as a fraction of "
-                                  "the smaller radius", ge=0.0, le=0.5)
+                        "LIGGGHTS deck", gt=0.0, le=0.1)
+    overlap_tolerance: float = param(0.01, "1", "largest initial overlap accepted, as a "
+                                     "fraction of the smaller radius", ge=0.0, le=0.5)
     watchdog_interval: int = param(100, "1", "steps between kinetic-energy checks", ge=1, le=10**7)
     watchdog_factor: float = param(10.0, "1", "stop when the kinetic energy grows by more than "
-                                "this factor (plus the scene's energy scale) between checks",
-                                gt=1.0, le=1e12)
+                                   "this factor (plus the scene's energy scale) between checks",
+                                   gt=1.0, le=1e12)
     checkpoint_interval: int = param(0, "1", "steps between checkpoints (0 = none)", ge=0,
-                                  le=10 ** 9)
+                                     le=10 ** 9)
     frame_interval: int = param(0, "1", "steps between VTU frames (0 = none)", ge=0, le=10 ** 9)
     series_interval: int = param(500, "1", "steps between time-series samples", ge=1, le=10 ** 9)
     output_dir: str = field(default="", metadata={
@@ -387,7 +388,7 @@ class Params:
     tool: Tool = _sec(Tool, "tool kinematics (prescribed values)")
     box_settle: BoxSettle = _sec(BoxSettle, "scene box_settle (LIGGGHTS peer)")
     gravity: float = param(1.63, "m/s^2", "gravity along -z (transport scene; lunar)",
-                        "DESIGN.md s6", ge=0.0, le=100.0)
+                           "DESIGN.md s6", ge=0.0, le=100.0)
     auger: Auger = _sec(Auger, "the reference auger (transport scene)")
     transport: Transport = _sec(Transport, "scene transport (auger in its borehole, K_re)")
     repose: Repose = _sec(Repose, "scene repose (heap, angle of repose, calibration)")

@@ -1,65 +1,23 @@
 """The chips stage API: `solve`, `resume`, `Result`, `ToolMotion` (docs/architecture.md)."""
 from __future__ import annotations
 
-import dataclasses
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from rpud import npz as rpud_npz
 from rpud.fields import from_dict, to_dict
 
 from . import _jit, checkpoint
 from .engine import Simulation, Watchdog
 from .materials import pair_table
+from .motion import ToolMotion
 from .output import FrameWriter, write_series_csv, write_frame_vtu
 from .params import Params
 from .scenes import box_settle as scene_box
 from .timestep import check_dt, time_step_limits
-
-
-@dataclass(frozen=True)
-class ToolMotion:
-    """Tool kinematics: rotation at speed_rpm and axial motion z_tool(t), either the sinusoid
-    amplitude sin(2 pi f t) or the sampled history (t_s, z_m), linearly interpolated."""
-
-    amplitude_m: float
-    frequency_hz: float
-    speed_rpm: float
-    t_s: np.ndarray | None = None
-    z_m: np.ndarray | None = None
-
-    def __post_init__(self):
-        if (self.t_s is None) != (self.z_m is None):
-            raise ValueError("t_s / z_m: give both or neither")
-        if self.t_s is not None:
-            t = np.asarray(self.t_s, float)
-            if t.ndim != 1 or t.size < 2 or np.any(np.diff(t) <= 0):
-                raise ValueError("t_s: allowed: strictly increasing, >= 2 samples")
-            if np.shape(self.z_m) != t.shape:
-                raise ValueError(f"z_m shape = {np.shape(self.z_m)}: allowed: {t.shape}")
-
-    @property
-    def omega_rad_s(self) -> float:
-        return self.speed_rpm * 2.0 * np.pi / 60.0
-
-    def z(self, t: float) -> float:
-        if self.t_s is not None:
-            return float(np.interp(t, self.t_s, self.z_m))
-        return self.amplitude_m * np.sin(2.0 * np.pi * self.frequency_hz * t)
-
-    def dz_dt(self, t: float) -> float:
-        if self.t_s is not None:
-            ts = np.asarray(self.t_s)
-            k = int(np.clip(np.searchsorted(ts, t, side="right") - 1, 0, ts.size - 2))
-            return float((self.z_m[k + 1] - self.z_m[k]) / (ts[k + 1] - ts[k]))
-        w = 2.0 * np.pi * self.frequency_hz
-        return self.amplitude_m * w * np.cos(w * t)
-
-    def phi(self, t: float) -> float:
-        return self.omega_rad_s * t
 
 
 @dataclass(frozen=True)
@@ -94,24 +52,11 @@ class Result:
         return s
 
     def to_npz(self, path) -> Path:
-        path = Path(path)
-        tmp = path.with_name(path.name + ".tmp.npz")
-        d = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
-        d["warnings"] = np.array(list(self.warnings), dtype=str)
-        np.savez(tmp, **d)
-        os.replace(tmp, path)
-        return path
+        return rpud_npz.save(self, path)
 
     @classmethod
     def from_npz(cls, path) -> "Result":
-        with np.load(Path(path), allow_pickle=False) as z:
-            kw = {f.name: z[f.name] for f in dataclasses.fields(cls) if f.name in z.files}
-        kw["scene"] = str(kw["scene"])
-        kw["summary_json"] = str(kw["summary_json"])
-        if "geometry_json" in kw:
-            kw["geometry_json"] = str(kw["geometry_json"])
-        kw["warnings"] = tuple(str(w) for w in kw["warnings"])
-        return cls(**kw)
+        return rpud_npz.load(cls, path)
 
     def export(self, folder) -> list[Path]:
         folder = Path(folder)
@@ -147,15 +92,6 @@ class _Series:
         self.zmax.append(float(sim.x[:, 2].max()))
 
 
-class _Checkpointer:
-    def __init__(self, runner, interval):
-        self.runner = runner
-        self.interval = interval
-
-    def __call__(self, sim):
-        self.runner.write_checkpoint()
-
-
 class _Runner:
     """Runs a scene's phases with observers; owns checkpoint/resume of the whole run."""
 
@@ -179,12 +115,11 @@ class _Runner:
                 self.frames.frames = [tuple(fr) for fr in frames]
 
     def checkpoint_path(self) -> Path:
-        return self.out / "chips_checkpoint.npz"
+        return self.out / checkpoint.CHECKPOINT_NAME
 
     def write_checkpoint(self):
         if self.out is None:
             return None
-        self.out.mkdir(parents=True, exist_ok=True)
         meta = {"params": to_dict(self.params), "phase": self.phase,
                 "done_in_phase": self.done_in_phase + self._chunk_done(),
                 "phase_wall": self.phase_wall, "limits": self.limits,
@@ -207,7 +142,8 @@ class _Runner:
         if self.frames is not None:
             obs.append(self.frames)
         if self.out is not None and self.params.checkpoint_interval > 0:
-            obs.append(_Checkpointer(self, self.params.checkpoint_interval))
+            obs.append(checkpoint.Checkpointer(self.write_checkpoint,
+                                               self.params.checkpoint_interval))
         while self.phase < len(self.phases):
             name, n = self.phases[self.phase]
             todo = n - self.done_in_phase
@@ -295,7 +231,7 @@ def solve(params: Params, *, progress=None, motion: ToolMotion | None = None) ->
         raise TypeError("params must be chips.Params")
     if params.scene == "transport":
         from .transport_stage import solve_transport
-        return Result(**solve_transport(params, motion, ToolMotion, progress))
+        return Result(**solve_transport(params, motion, progress))
     if params.scene == "repose":
         from .transport_stage import solve_repose
         return Result(**solve_repose(params, progress))
@@ -328,13 +264,14 @@ def resume(checkpoint_path, *, progress=None, threads: int | None = None,
         mats = [params.box_settle.material]
     else:  # pragma: no cover
         raise ValueError(f"scene = {params.scene!r}: not implemented")
-    sim = Simulation.from_state(st, mats, threads=threads)
+    warnings = list(meta["warnings"])
+    sim = checkpoint.restore_simulation(Simulation, st, mats, threads=threads, warnings=warnings)
     if params.scene == "box_settle":
         phases = [("settle", params.box_settle.n_settle), ("dense", params.box_settle.n_dense)]
     arr = meta["arrays"]
     series = _Series(params.series_interval, arr["series_t"].tolist(), arr["series_ke"].tolist(),
                      arr["series_zmax"].tolist())
-    runner = _Runner(params, sim, phases, meta["limits"], meta["warnings"], meta["rng_state"],
+    runner = _Runner(params, sim, phases, meta["limits"], warnings, meta["rng_state"],
                      series=series, phase=int(meta["phase"]),
                      done_in_phase=int(meta["done_in_phase"]),
                      phase_wall={k: (float(v[0]), int(v[1]), float(v[2]))

@@ -7,11 +7,16 @@ import math
 
 import numpy as np
 
+from .motion import ToolMotion
 from .scenes import repose as RS
 from .scenes import transport as T
 
+#: the auger geometry stored in a transport Result (`geometry_json`, in this order)
+GEOMETRY_KEYS = ("shaft_diameter", "outer_diameter", "flight_thickness", "lift_angle_deg",
+                 "flute_length", "z_bottom", "handedness", "tip_length")
 
-def tool_motion(params, motion, ToolMotion):
+
+def tool_motion(params, motion):
     """The tool kinematics of a run: the coupled `motion` when the config says so and the
     pipeline gave one, else the prescribed chips.tool values."""
     tool = params.tool
@@ -28,9 +33,9 @@ def tool_motion(params, motion, ToolMotion):
     return motion, "coupled"
 
 
-def solve_transport(params, motion, ToolMotion, progress=None) -> dict:
+def solve_transport(params, motion, progress=None) -> dict:
     """Run the transport scene; returns the keyword arguments of chips.Result."""
-    m, source = tool_motion(params, motion, ToolMotion)
+    m, source = tool_motion(params, motion)
     out = T.run(params, params.transport, params.auger, params.gravity, m, progress=progress,
                 output_dir=params.output_dir or None, stage_meta={"tool_source": source})
     return _result_fields(params, m, source, out)
@@ -55,9 +60,7 @@ def _result_fields(params, m, source, out) -> dict:
     s["simulated_time_s"] = s["t_end_s"]
     s["n_particles"] = s["n_spheres"]
     g = out["geom"]
-    geom = {k: getattr(g, k) for k in ("shaft_diameter", "outer_diameter", "flight_thickness",
-                                       "lift_angle_deg", "flute_length", "z_bottom",
-                                       "handedness", "tip_length")}
+    geom = {k: getattr(g, k) for k in GEOMETRY_KEYS}
     geom["r_hole"] = out["r_hole"]
     geom["z_d"] = s["z_d_m"]
     t = out["t"]
@@ -95,10 +98,7 @@ def solve_repose(params, progress=None) -> dict:
 def export_transport(res, folder) -> list:
     from .auger import AugerGeometry
     geom = json.loads(res.geometry_json)
-    ag = AugerGeometry(**{k: geom[k] for k in ("shaft_diameter", "outer_diameter",
-                                                "flight_thickness", "lift_angle_deg",
-                                                "flute_length", "z_bottom", "handedness",
-                                                "tip_length")})
+    ag = AugerGeometry(**{k: geom[k] for k in GEOMETRY_KEYS})
     return T.export(folder, t=res.series_t_s, k_re=res.k_re, torque=res.load_torque_nm,
                     axial_force=res.axial_force_n, traj=res.traj_m, tracked=res.tracked,
                     x=res.x_m, v=res.v_m_s, r=res.radius_m, parked=res.parked, geom=ag,

@@ -56,7 +56,7 @@ from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import Interaction, pair_table
 from ..timestep import check_dt, rayleigh_time, time_step_limits
 from ..params import DOMAINS, Repose
-from .transport import Sink
+from ..sink import Sink
 
 
 

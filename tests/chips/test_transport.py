@@ -1,4 +1,4 @@
-"""Transport scene (chips/scenes/transport.py) and its packing (chips/packing.py): physics
+"""Transport scene (chips/scenes/transport/) and its packing (chips/packing.py): physics
 sanity on tiny beds (a few dozen chips, 1.5 mm bed, tens of milliseconds)."""
 import math
 
@@ -8,6 +8,7 @@ import pytest
 import chips
 from chips import auger as A
 from chips import packing as PK
+from chips.motion import WorldMotion
 from chips.scenes import transport as T
 
 P = chips.Params(threads=1, seed=7)
@@ -157,7 +158,7 @@ def test_short_history_is_repeated_periodically():
     t = np.linspace(0.0, 0.04, 801)
     z = A0 * np.sin(2 * np.pi * 50 * t) + v * t
     hist = chips.ToolMotion(A0, 50.0, 120.0, t_s=t, z_m=z)
-    m = T._Motion(hist, -1, t_end=0.4)
+    m = WorldMotion(hist, -1, t_end=0.4)
     assert m.periodic
     tt = np.linspace(0.0, 0.4, 4001)
     zz = np.array([m.z(x) for x in tt])
@@ -167,10 +168,10 @@ def test_short_history_is_repeated_periodically():
     # and the repetition is periodic with the stretch's length
     np.testing.assert_allclose([m.z(x) for x in tt[:400]], [m.z(x + 0.04) for x in tt[:400]],
                                atol=1e-12)
-    assert not T._Motion(chips.ToolMotion(0.3e-3, 50.0, 120.0), -1, 1.0).periodic
+    assert not WorldMotion(chips.ToolMotion(0.3e-3, 50.0, 120.0), -1, 1.0).periodic
     # within its span a history is used as given
     h2 = chips.ToolMotion(A0, 50.0, 120.0, t_s=t, z_m=z)
-    m2 = T._Motion(h2, -1, t_end=0.03)
+    m2 = WorldMotion(h2, -1, t_end=0.03)
     assert not m2.periodic and m2.z(0.013) == h2.z(0.013)
 
 
@@ -228,3 +229,28 @@ def test_bonded_chips_hold_at_rest_and_bonds_never_reform():
                         out["mass"].sum(), rel_tol=1e-12)
     # discharged spheres lose their bonds (parking breaks them)
     assert s["discharged"] >= 1 and s["broken_bonds"] >= 1
+
+
+def test_rotary_only_scene_on_a_long_flute_packs():
+    # chips.tool.amplitude = 0 puts the flute bottom at d_max: on a 15 mm flute with an 8 mm bed
+    # the exit height (flute top) is below fill_factor h_bed = 16 mm. The scene is physical
+    # (the bed stands well below the flute top) and must not be refused for the packing's
+    # insertion column: the column is lowered below the exit height instead.
+    sec = T.Transport(h_bed=8e-3, d_min=0.9e-3, d_max=0.9e-3, psd="mono")
+    world = T.build_world(P, sec, T.Auger(flute_length=15e-3),
+                          chips.ToolMotion(0.0, 50.0, 120.0))
+    assert math.isclose(world.z_exit, 0.9e-3 + 15e-3)
+    assert sec.h_bed < world.h_fill <= world.z_exit - sec.d_max < sec.fill_factor * sec.h_bed
+    # the same geometry scaled down so that it packs in a test: a 5 mm flute, a 3 mm bed of
+    # 0.6 mm chips (exit height 5.6 mm < fill_factor h_bed = 6 mm)
+    small = T.Transport(**{**SEC.__dict__, "h_bed": 3e-3, "clearance": 0.0,
+                           "settle_time_max": 0.05})
+    aug = T.Auger(flute_length=5e-3)
+    motion = chips.ToolMotion(0.0, 0.0, 120.0)
+    world = T.build_world(P, small, aug, motion)
+    assert world.h_fill < small.fill_factor * small.h_bed
+    bed = T.prepare(P, small, aug, motion, 1.63)
+    # a 5 mm column at the insertion's ~0.36 solid fraction settles to ~0.6: ~3 mm of bed,
+    # trimmed to h_bed - the bed reaches within two chip diameters of h_bed
+    assert bed.r.size >= 10
+    assert small.h_bed - 2 * small.d_max < bed.top <= small.h_bed

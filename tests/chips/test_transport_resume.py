@@ -1,4 +1,4 @@
-"""Checkpoint/resume of the transport scene (chips/scenes/transport.py `Run`), its VTU frames
+"""Checkpoint/resume of the transport scene (chips/scenes/transport/ `Run`), its VTU frames
 and the watchdog rule of docs/chips_checkpoint.md - on tiny beds (20-50 chips, 30 ms).
 
 Restart equals continuous (STYLE.md): a run interrupted after a checkpoint and resumed gives
@@ -14,6 +14,7 @@ import chips
 from chips import checkpoint as CK
 from chips.engine import Watchdog
 from chips.params import Tool
+from chips.motion import WorldMotion
 from chips.scenes import transport as T
 
 TOOL = Tool(source="prescribed", amplitude=0.1e-3, frequency=50.0, speed_rpm=300.0)
@@ -211,7 +212,7 @@ def test_watchdog_admits_one_chip_at_the_design_speed():
     from chips.engine import BlowUpError
     p = chips.Params(threads=1)
     world = T.build_world(p, _sec("spheres"), T.Auger(), chips.ToolMotion(0.0, 0.0, 0.0))
-    rest = T._Motion(chips.ToolMotion(0.0, 0.0, 0.0), 1)
+    rest = WorldMotion(chips.ToolMotion(0.0, 0.0, 0.0), 1)
     m = np.array([1e-7, 3e-7])
     scale = T.watchdog_energy_scale(p, world, rest, chips.ToolMotion(0.0, 0.0, 0.0), 0.0,
                                     m.sum(), m.max())
@@ -294,8 +295,7 @@ def test_watchdog_stop_names_the_fastest_chip(clump_runs):
     from chips.engine import BlowUpError
     fid, base, ref, _ = clump_runs
     st, meta = CK.load(base / "killed" / "chips_checkpoint.npz")
-    from chips.scenes import transport_clumps as TC
-    R = TC.ClumpRun.from_checkpoint(st, meta, output_dir=str(base / "kicked"))
+    R = T.Run.from_checkpoint(st, meta, output_dir=str(base / "kicked"))
     b = int(np.flatnonzero(~R.sim.frozen)[0])
     R.sim.vel[b] = [0.0, 0.0, 2.0]
     R.sim._spheres()
@@ -303,3 +303,20 @@ def test_watchdog_stop_names_the_fastest_chip(clump_runs):
     with pytest.raises(BlowUpError, match=r"fastest chip sphere \d+ \(radius .*\) at "
                        r"[0-9.]+ m/s, .* from the axis, z = .*, gap to the borehole wall .*"):
         R.advance()
+
+
+def test_restore_simulation_checks_the_stored_list_and_rebuilds_a_bad_one():
+    # the one resume helper of box_settle and transport: a stored list that holds the touching
+    # pair is kept as it is (bit-identical continuation); one that lost it is rebuilt, said
+    from chips.engine import Simulation
+    from chips_helpers import MAT, make_sim
+    sim = make_sim([[0.0, 0.0, 1e-3], [0.4999e-3, 0.0, 1e-3], [3e-3, 0.0, 1e-3]])
+    st = sim.state()
+    warn = []
+    same = CK.restore_simulation(Simulation, st, [MAT], warnings=warn)
+    assert warn == [] and np.array_equal(same.nbr, sim.nbr) and same.nbr.size >= 1
+    bad = dict(st, rowptr=np.zeros_like(st["rowptr"]), nbr=st["nbr"][:0], hist=st["hist"][:0])
+    fixed = CK.restore_simulation(Simulation, bad, [MAT], warnings=warn)
+    assert len(warn) == 1 and "missed 1 touching pairs" in warn[0]
+    assert CK.missing_touching_pairs(fixed.x, fixed.r, fixed.rowptr, fixed.nbr,
+                                     bool(st["half"])) == 0

@@ -22,10 +22,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import auger as A
-from .. import bonds as B
-from .. import packing as PK
-from .. import rigid as RG
+from ... import bonds as B
+from ... import packing as PK
+from ... import rigid as RG
+from ...clumps import shape_centres
+from ...motion import RestMotion
+from .charge import insert_chips, settle, settle_scale
+from .fidelity import Charge, Spheres
+from .world import MAT_CHIP, time_step
 
 
 class BondHook:
@@ -66,6 +70,20 @@ class BondHook:
     def memory_bytes(self):
         return self.state.nbytes + self.tab.nbytes + 4 * self.bi.nbytes
 
+    def checkpoint_arrays(self) -> dict:
+        return {"bond_bi_id": self.bi_id, "bond_bj_id": self.bj_id, "bond_tab": self.tab,
+                "bond_state": self.state, "bond_broken": self.broken, "bond_bi": self.bi,
+                "bond_bj": self.bj}
+
+    @classmethod
+    def from_checkpoint(cls, arr) -> "BondHook":
+        b = cls(arr["bond_bi_id"], arr["bond_bj_id"], arr["bond_tab"])
+        b.state = np.ascontiguousarray(arr["bond_state"], dtype=np.float64)
+        b.broken = np.ascontiguousarray(arr["bond_broken"], dtype=np.uint8)
+        b.bi = arr["bond_bi"].astype(np.int64)
+        b.bj = arr["bond_bj"].astype(np.int64)
+        return b
+
 
 def agglomerate_charge(sec, d, com, rng, density):
     """Sphere centres/radii and bond arrays of agglomerates of diameters d at centres com."""
@@ -91,51 +109,72 @@ def agglomerate_charge(sec, d, com, rng, density):
 
 def bounding_unit(shape) -> float:
     """Bounding-sphere radius of an agglomerate / its d_eq (touching spheres, R = d/(2 3^1/3))."""
-    from ..clumps import shape_centres
     R = 0.5 / 3.0 ** (1.0 / 3.0)
     c = shape_centres(shape, R, 2.0)
     c = c - c.mean(0)
     return float(np.max(np.linalg.norm(c, axis=1)) + R)
 
 
-def pack(params, sec, world, z0, gravity, T, progress=None):
-    """(Bed of spheres, BondHook, number of chips, chip of each sphere) - module docstring."""
-    import math
+class Bonded(Spheres):
+    """Fidelity "bonded" (module docstring)."""
 
-    from .. import psd as P
-    rng = PK.rng_for(params.seed)
-    rb = bounding_unit(sec.clump_shape)
-    h_fill = sec.fill_factor * sec.h_bed
-    vmean = P.chip_mean_volume(sec)
-    n = max(1, int(math.ceil(PK.annulus_volume(world.geom.shaft_radius, world.r_hole, h_fill)
-                             * 0.36 / (vmean * (2 * rb) ** 3))))
-    d = P.chip_diameters(sec, n, rng)
-    g = A.pack_auger(world.geom)
-    placed, com = PK.insert_spheres(2 * rb * d, g, world.r_hole, h_fill, rng, ztool=z0,
-                                    max_tries=sec.insert_tries)
-    d, com = d[placed], com[placed]
-    if d.size == 0:
-        raise ValueError("transport packing: no agglomerate fits between shaft and borehole")
-    dens = world.materials[T.MAT_CHIP].density
-    x, r, bi, bj, tab, owner, _ = agglomerate_charge(sec, d, com, rng, dens)
-    mass = dens * 4.0 / 3.0 * np.pi * r ** 3
-    dt, _, _ = T.time_step(params, world, r, mass)
-    hook = BondHook(bi, bj, tab)
-    scale = float(mass.sum() * sec.settle_gravity * h_fill)
-    sim, _, _ = T._sim(params, world, x, r, T._Rest(z0), sec.settle_gravity, dt, scale,
-                       measured=False, hooks=[hook])
-    steps = T._settle(sim, sec, dt, gravity, progress)
-    xs, rs = sim.by_id("x"), sim.by_id("r")
-    top = np.full(d.size, -np.inf)
-    np.maximum.at(top, owner, xs[:, 2] + rs)
-    keep_chip = top <= sec.h_bed
-    keep = keep_chip[owner]
-    new_id = -np.ones(r.size, dtype=np.int64)
-    new_id[keep] = np.arange(int(keep.sum()))
-    bk = keep[bi] & keep[bj]
-    bed = PK.Bed(x=xs[keep].copy(), r=rs[keep].copy(), n_inserted=int(d.size),
-                 settle_time_s=sim.time, settle_steps=steps, z_bottom=world.geom.z_bottom,
-                 seed=int(params.seed))
-    hook = BondHook(new_id[bi[bk]], new_id[bj[bk]], tab[bk])   # formed anew, unloaded
-    new_chip = np.cumsum(keep_chip) - 1
-    return bed, hook, int(keep_chip.sum()), new_chip[owner[keep]].astype(np.int64)
+    name = "bonded"
+
+    def pack(self, z0, gravity, progress=None) -> Charge:
+        """(Spheres of the agglomerates, their BondHook, chip of each sphere) - module
+        docstring."""
+        params, sec, world = self.params, self.sec, self.world
+        rng = PK.rng_for(params.seed)
+        d, com = insert_chips(params, sec, world, z0, bounding_unit(sec.clump_shape), rng,
+                              "agglomerate")
+        dens = world.materials[MAT_CHIP].density
+        x, r, bi, bj, tab, owner, _ = agglomerate_charge(sec, d, com, rng, dens)
+        mass = self.sphere_mass(r)
+        dt, _, _ = time_step(params, world, r, mass)
+        hook = BondHook(bi, bj, tab)
+        sim, _, _ = self.simulation(x, r, RestMotion(z0), sec.settle_gravity, dt,
+                                    settle_scale(mass.sum(), sec, world), measured=False,
+                                    hooks=[hook])
+        steps = settle(sim, sec, dt, gravity, lambda s: s.v, progress)
+        xs, rs = sim.by_id("x"), sim.by_id("r")
+        top = np.full(d.size, -np.inf)
+        np.maximum.at(top, owner, xs[:, 2] + rs)
+        keep_chip = top <= sec.h_bed
+        keep = keep_chip[owner]
+        new_id = -np.ones(r.size, dtype=np.int64)
+        new_id[keep] = np.arange(int(keep.sum()))
+        bk = keep[bi] & keep[bj]
+        bed = PK.Bed(x=xs[keep].copy(), r=rs[keep].copy(), n_inserted=int(d.size),
+                     settle_time_s=sim.time, settle_steps=steps, z_bottom=world.geom.z_bottom,
+                     seed=int(params.seed))
+        hook = BondHook(new_id[bi[bk]], new_id[bj[bk]], tab[bk])   # formed anew, unloaded
+        new_chip = np.cumsum(keep_chip) - 1
+        ch = self.charge_of(bed)
+        ch.chip_of = new_chip[owner[keep]].astype(np.int64)
+        ch.n_chips = int(keep_chip.sum())
+        ch.bonds = hook
+        return ch
+
+    def start(self, ch: Charge, wmotion, gravity, dt, scale):
+        sim, aug = super().start(ch, wmotion, gravity, dt, scale)
+        m_s, i_s = sim.by_id("m"), sim.by_id("inertia")
+        dt_b = B.bond_critical_dt(m_s, i_s, ch.bonds.bi_id, ch.bonds.bj_id, ch.bonds.tab)
+        if dt > dt_b and not self.params.unsafe_dt:
+            raise ValueError(f"dt = {dt:.4g} s exceeds the parallel-bond limit {dt_b:.4g} s "
+                             "(chips.bonds.bond_critical_dt); allowed: dt <= that limit")
+        return sim, aug
+
+    def restore_bonds(self, arr):
+        return BondHook.from_checkpoint(arr)
+
+    def n_broken(self) -> int:
+        return self.bonds.n_broken
+
+    def checkpoint_arrays(self, sim) -> dict:
+        return dict(super().checkpoint_arrays(sim), **self.bonds.checkpoint_arrays())
+
+    def summary(self, run, s: dict) -> dict:
+        s = super().summary(run, s)
+        # bonds broken by the flow (parking breaks the bonds of discharged spheres too)
+        s["K_re_basis"] = "sphere mass (bonded chips are followed fragment by fragment)"
+        return s

@@ -1,0 +1,78 @@
+"""The load of the chips on the tool (the scene docstring, "Load on the tool"): the auger's
+contact forces go to separate buffers; by Newton's third law the chips act on the tool with -F_i
+at the contacts, so the torque about +z on the tool is M_z = -sum_i [(x_i x F_i)_z + T_i,z] and
+the axial force F_z = -sum_i F_i,z, both averaged over each sample interval."""
+from __future__ import annotations
+
+import numpy as np
+
+from ... import auger as A
+from ..._jit import njit
+from ...kernels import auger_walls as ka
+from ...tool import AugerWall
+
+
+@njit
+def gather_tool_load(cand, x, fa, ta, f, t, acc):
+    """Add the auger's forces fa/ta on the candidates to f/t, zero fa/ta there, and
+    accumulate acc[0] += sum (x_i x F_i)_z + T_i,z and acc[1] += sum F_i,z (on the chips)."""
+    mz = 0.0
+    fz = 0.0
+    for q in range(cand.shape[0]):
+        i = cand[q]
+        mz += x[i, 0] * fa[i, 1] - x[i, 1] * fa[i, 0] + ta[i, 2]
+        fz += fa[i, 2]
+        for c in range(3):
+            f[i, c] += fa[i, c]
+            t[i, c] += ta[i, c]
+            fa[i, c] = 0.0
+            ta[i, c] = 0.0
+    acc[0] += mz
+    acc[1] += fz
+    acc[2] += 1.0
+
+
+class MeasuredAugerWall(AugerWall):
+    """AugerWall that also measures the load of the chips on the tool (module docstring)."""
+
+    def __init__(self, geom, motion, material):
+        super().__init__(geom, motion, material)
+        self.acc = np.zeros(3)
+        self.fa = np.zeros((0, 3))
+        self.ta = np.zeros((0, 3))
+
+    def checkpoint_arrays(self) -> dict:
+        """The wall's state for a checkpoint (contact candidates and history, measured loads)."""
+        return {"aug_cand": self.cand, "aug_ahist": self.ahist, "aug_acc": self.acc,
+                "aug_fa": self.fa, "aug_ta": self.ta}
+
+    @classmethod
+    def from_checkpoint(cls, geom, motion, material, arr):
+        """The wall as `checkpoint_arrays` saved it."""
+        aug = cls(geom, motion, material)
+        aug.cand = arr["aug_cand"].astype(np.int64)
+        aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
+        aug.scratch = np.zeros((aug.cand.size, A.MAX_AUGER_CONTACTS, A.AUGER_CONTACT_COLS))
+        aug.acc = arr["aug_acc"].astype(np.float64)
+        aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
+        aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
+        return aug
+
+    def add_forces(self, sim):
+        if self.fa.shape[0] != sim.n:
+            self.fa = np.zeros((sim.n, 3))
+            self.ta = np.zeros((sim.n, 3))
+        if self.cand.size == 0:
+            self.acc[2] += 1.0
+            return
+        ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
+                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
+                        self.material, sim.ptab, sim._rolling_code, sim.dt, self.fa, self.ta)
+        gather_tool_load(self.cand, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
+
+    def take_mean(self):
+        """(M_z, F_z) on the TOOL averaged since the last call (module docstring)."""
+        k = max(self.acc[2], 1.0)
+        mz, fz = -self.acc[0] / k, -self.acc[1] / k
+        self.acc[:] = 0.0
+        return mz, fz

@@ -1,0 +1,191 @@
+"""Observers of a transport run: the sampler (discharge and leak check, K_re, tool load, tracked
+trajectories, chips in the domain, broken bonds) and the speed monitor (the fastest chip and the
+deepest contact at every watchdog check) - one of each for every fidelity; what a fidelity
+changes (which bodies K_re counts, how a body leaves, how it is parked) is its own
+(`chips.scenes.transport.fidelity`)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+class Sampler:
+    """Observer: every `interval` steps the bodies (chips: spheres, or clumps by their centre of
+    mass) above the exit height are recorded in the discharge ledger and parked, those found
+    outside the borehole too (recorded below z_d: a leak); then one sample of K_re, the mean
+    tool load since the last sample, the tracked trajectories, the chips in the domain and the
+    broken bonds."""
+
+    #: the per-sample series (lists; checkpointed as arrays)
+    SERIES = ("t", "kre", "mz", "fz", "traj", "n_in", "broken")
+
+    def __init__(self, interval, fid, ledger, aug, tracked):
+        self.interval = interval
+        self.fid = fid
+        self.world = fid.world
+        self.ledger = ledger
+        self.aug = aug
+        self.tracked = tracked
+        for k in self.SERIES:
+            setattr(self, k, [])
+        self.leaks = 0
+        self.crushed = 0
+        self.crushed_kg = 0.0
+        self.slot = 0
+        self.pitch = fid.park_pitch * fid.sec.d_max
+        self.park_z = self.world.z_top + 4 * fid.sec.d_max
+
+    def slots(self, k: int) -> np.ndarray:
+        """The next k parking slots (a lattice beside the borehole, above its top)."""
+        pos = np.empty((k, 3))
+        for j in range(k):
+            row, col = divmod(self.slot, 32)
+            self.slot += 1
+            pos[j] = [self.world.r_hole + 3 * self.pitch + col * self.pitch,
+                      row * self.pitch, self.park_z]
+        return pos
+
+    def park(self, sim, bodies):
+        self.fid.park(sim, bodies, self.slots(len(bodies)))
+
+    def check_exits(self, sim):
+        fid = self.fid
+        x = fid.positions(sim)
+        live = ~fid.parked(sim)
+        up = live & (x[:, 2] > self.world.z_exit)
+        leak = live & ~up & fid.outside(sim)
+        ids_up = np.flatnonzero(up)
+        ids_leak = np.flatnonzero(leak)
+        if ids_up.size:
+            self.ledger.record_exit(sim.time, ids_up, x[ids_up, 2])
+        if ids_leak.size:
+            # a leak counts as not removed: recorded at a height below z_d
+            self.ledger.record_exit(sim.time, ids_leak,
+                                    np.minimum(x[ids_leak, 2], self.ledger.z_d - 1.0))
+            self.leaks += int(ids_leak.size)
+        both = np.concatenate([ids_up, ids_leak])
+        if both.size:
+            self.park(sim, both)
+        return x
+
+    def crush(self, sim, bodies):
+        """The crushing rule (Transport.crush_overlap): the bodies are crushed - recorded as
+        having left below z_d (fines stay in the hole), parked."""
+        self.ledger.record_exit(sim.time, bodies, np.full(bodies.size, self.ledger.z_d - 1.0))
+        self.crushed += int(bodies.size)
+        self.crushed_kg += float(self.ledger.mass[bodies].sum())
+        self.park(sim, bodies)
+
+    def __call__(self, sim):
+        x = self.check_exits(sim)
+        parked = self.fid.parked(sim)
+        z = np.where(parked, np.nan, x[:, 2])
+        self.t.append(sim.time)
+        self.kre.append(self.ledger.k_re(z))
+        mz, fz = self.aug.take_mean()
+        self.mz.append(mz)
+        self.fz.append(fz)
+        self.traj.append(np.where(parked[self.tracked, None], np.nan, x[self.tracked]))
+        self.n_in.append(int((~parked).sum()))
+        self.broken.append(self.fid.n_broken())
+
+    # -- checkpoint
+    def state(self) -> tuple[dict, dict]:
+        arrays = {f"samp_{k}": np.asarray(getattr(self, k), dtype=float) for k in self.SERIES}
+        arrays["samp_traj"] = np.asarray(self.traj, float).reshape(len(self.traj),
+                                                                   self.tracked.size, 3)
+        arrays.update(ledger_left=self.ledger.left, ledger_t_left=self.ledger.t_left,
+                      ledger_z_left=self.ledger.z_left)
+        return arrays, {"leaks": self.leaks, "slot": self.slot, "crushed": self.crushed,
+                        "crushed_kg": self.crushed_kg}
+
+    def restore(self, arrays, meta):
+        for k in self.SERIES:
+            a = arrays.get(f"samp_{k}", np.zeros(len(arrays["samp_t"])))
+            setattr(self, k, list(a) if k == "traj" else a.tolist())
+        self.n_in = [int(v) for v in self.n_in]
+        self.broken = [int(v) for v in self.broken]
+        self.ledger.left[:] = arrays["ledger_left"]
+        self.ledger.t_left[:] = arrays["ledger_t_left"]
+        self.ledger.z_left[:] = arrays["ledger_z_left"]
+        self.leaks, self.slot = int(meta["leaks"]), int(meta["slot"])
+        self.crushed = int(meta.get("crushed", 0))
+        self.crushed_kg = float(meta.get("crushed_kg", 0.0))
+
+
+def fastest(v, live) -> tuple[float, int]:
+    """(speed, index) of the fastest live sphere (0, -1 if none is live)."""
+    if not np.any(live):
+        return 0.0, -1
+    s = np.where(live, np.sqrt(np.sum(np.asarray(v) ** 2, axis=1)), -1.0)
+    k = int(np.argmax(s))
+    return float(s[k]), k
+
+
+class SpeedMonitor:
+    """Observer at every watchdog check: the run's fastest chip sphere (speed, time, sphere id,
+    distance from the axis, height) and its deepest contact (overlap / the sphere's own radius
+    with another chip, the hole bottom or the borehole wall; the auger's contacts are not
+    scanned) - the summary's v_max_m_s / max_overlap_ratio and the warnings of
+    `Run.speed_summary`; with crush_overlap > 0 it applies the crushing rule."""
+
+    def __init__(self, interval, live, r_hole, rec=None, crush=None, crush_overlap=0.0):
+        self.interval = interval
+        self.live = live
+        self.r_hole = r_hole
+        self.crush = crush
+        self.crush_overlap = crush_overlap
+        self.rec = {"v": 0.0, "t": 0.0, "id": -1, "rho": 0.0, "z": 0.0, "ov": 0.0,
+                    "ov_t": 0.0, "ov_id": -1, "ov_with": "", "ov_rho": 0.0, "ov_z": 0.0}
+        self.rec.update(rec or {})
+
+    def __call__(self, sim):
+        live = self.live(sim)
+        s, k = fastest(sim.v, live)
+        if s > self.rec["v"]:
+            x = sim.x[k]
+            self.rec.update(v=s, t=sim.time, id=int(sim.ids[k]),
+                            rho=float(math.hypot(x[0], x[1])), z=float(x[2]))
+        q, what = overlap_ratios(sim.x, sim.r, sim.rowptr, sim.nbr, live, self.r_hole)
+        k = int(np.argmax(q)) if q.size else -1
+        if k >= 0 and q[k] > self.rec["ov"]:
+            x = sim.x[k]
+            self.rec.update(ov=float(q[k]), ov_t=sim.time, ov_id=int(sim.ids[k]),
+                            ov_with=("chip", "bottom", "wall")[int(what[k])],
+                            ov_rho=float(math.hypot(x[0], x[1])), ov_z=float(x[2]))
+        if self.crush_overlap > 0 and k >= 0 and q[k] > self.crush_overlap:
+            self.crush(sim, np.flatnonzero(q > self.crush_overlap))
+
+
+def overlap_ratios(x, r, rowptr, nbr, live, r_hole) -> tuple[np.ndarray, np.ndarray]:
+    """Per sphere (current order): the deepest overlap / its own radius of its contacts with
+    the other spheres of the neighbour list, the hole bottom z = 0 and the borehole wall
+    rho = r_hole, and with what (0 chip, 1 bottom, 2 wall); 0 for spheres not `live`."""
+    n = r.size
+    q = np.zeros(n)
+    what = np.zeros(n, dtype=np.int8)
+    rows = np.repeat(np.arange(n), np.diff(rowptr))
+    if rows.size:
+        cols = np.asarray(nbr, dtype=np.int64)
+        d = np.sqrt(np.sum((x[rows] - x[cols]) ** 2, axis=1))
+        delta = np.where(live[rows] & live[cols], r[rows] + r[cols] - d, 0.0)
+        np.maximum.at(q, rows, delta / r[rows])
+        np.maximum.at(q, cols, delta / r[cols])
+    for code, qc in ((1, (r - x[:, 2]) / r),
+                     (2, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r)):
+        deeper = qc > q
+        q[deeper] = qc[deeper]
+        what[deeper] = code
+    q[~live] = 0.0
+    return q, what
+
+
+def deepest_overlap(x, r, rowptr, nbr, live, r_hole) -> tuple[float, int, str]:
+    """(overlap / own radius, sphere index, "chip"|"bottom"|"wall") of the deepest contact of a
+    live sphere (`overlap_ratios`); (0, -1, "") when nothing overlaps."""
+    q, what = overlap_ratios(x, r, rowptr, nbr, live, r_hole)
+    k = int(np.argmax(q)) if q.size else -1
+    if k < 0 or q[k] <= 0.0:
+        return 0.0, -1, ""
+    return float(q[k]), k, ("chip", "bottom", "wall")[int(what[k])]
