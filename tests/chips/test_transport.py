@@ -103,7 +103,12 @@ def test_drilling_sense_lifts_and_reverse_does_not(bed):
     # 300/60 * 0.12 * pitch = 2 mm); chips rise by a good fraction of a chip radius
     assert lf > 0.2 * bed.r.min()
     assert lf > lr + 0.2 * bed.r.min()
-    assert fwd["summary"]["K_re_final"] >= rev["summary"]["K_re_final"]
+    # K_re is the charge's mass fraction above z_d = h_bed (equal chips: a count / n). The
+    # forward flight lifts a good part of the bed past z_d (measured at seed 7: 11 of 26 chips,
+    # the reverse run 3); the bound asks for half the measured difference, 4 chips more than
+    # the reverse run - two runs that move nothing (both K_re 0) fail it
+    n = fwd["summary"]["n_chips"]
+    assert fwd["summary"]["K_re_final"] >= rev["summary"]["K_re_final"] + 4.0 / n - 1e-12
     # the chips resist the rotation: positive load torque on average
     assert fwd["summary"]["mean_torque_nm"] > 0
 
