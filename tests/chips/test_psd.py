@@ -105,3 +105,22 @@ def test_bad_table():
         P.TabulatedPSD(sizes=(1e-4, 1e-3), passing=(0.0, 0.9))
     with pytest.raises(ValueError, match="d_min"):
         P.TabulatedPSD(d_min=0.05e-3)
+
+
+@pytest.mark.parametrize("section", ["transport", "repose"])
+def test_config_section_lognormal_uses_its_median_and_width(section):
+    # the transport and repose sections carry one chip size field set; the log-normal option
+    # of either uses the section's own median and sigma_ln (repose once ignored them)
+    import chips
+    cls = {"transport": chips.params.Transport, "repose": chips.params.Repose}[section]
+    sec = cls(psd="lognormal_mass", median=0.5e-3, sigma_ln=0.3, d_min=0.1e-3, d_max=1.9e-3)
+    psd = P.from_section(sec)
+    assert (psd.median, psd.sigma_ln, psd.basis) == (0.5e-3, 0.3, "mass")
+    # by number the median is d3 exp(-3 s^2) (Hatch-Choate); 4000 draws: the sample median of
+    # ln d has a standard error ~1.25 s / sqrt(n) = 0.006, the bound is 5 of those
+    d = P.chip_diameters(sec, 4000, np.random.default_rng(3))
+    assert abs(np.median(np.log(d)) - (math.log(0.5e-3) - 3 * 0.3 ** 2)) < 0.03
+    mono = cls(psd="mono", d_min=0.4e-3, d_max=0.6e-3)
+    assert P.from_section(mono) is None
+    assert np.all(P.chip_diameters(mono, 5, np.random.default_rng(0)) == 0.6e-3)
+    assert P.chip_mean_volume(mono) == P.sphere_volume(0.6e-3)
