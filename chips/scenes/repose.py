@@ -410,19 +410,6 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
 
 # --- checkpoint / resume of a pour ----------------------------------------------------------
 
-#: the rigid-body arrays of a ClumpSimulation beyond the engine's own state
-_CLUMP_STATE = ("com", "quat", "bmass", "binv", "binertia", "vel", "lw", "frozen", "owner_id",
-                "offsets_id", "omega", "bforce", "btorque", "_own", "_off")
-
-
-class _ResumedClumps(CE.ClumpSimulation):
-    """A ClumpSimulation from a checkpoint: the engine's list check expects the pairs inside a
-    clump, which a clump list leaves out; the list restored is the one saved."""
-
-    def _verify_list(self):
-        pass
-
-
 def _pour_key(params, sec, cc) -> str:
     return run_key(params, sec) + f":{float(cc.friction)!r}:{float(cc.rolling_friction)!r}:" \
         f"{float(cc.restitution)!r}"
@@ -430,9 +417,7 @@ def _pour_key(params, sec, cc) -> str:
 
 def _save(path, key, ch, sim, st):
     from .. import checkpoint as CK
-    arrays = {}
-    if ch.shape == "clumps":
-        arrays = {"clump" + k: getattr(sim, k) for k in _CLUMP_STATE}
+    arrays = CK.clump_arrays(sim) if ch.shape == "clumps" else {}
     CK.save(path, sim.state(), {"scene": "repose", "pour_key": key, "pour": st,
                                 "arrays": arrays})
 
@@ -444,22 +429,16 @@ def _restore(path, key, ch, mats, kw):
     if meta.get("scene") != "repose" or meta.get("pour_key") != key:
         return None
     st = meta["pour"]
-    if ch.shape == "spheres":
-        hooks = []
-        if ch.nb_base:
-            sink = Sink(ch.r.size + ch.nb_base)
-            sink.parked[ch.r.size:] = True
-            hooks = [sink]
-        sim = Simulation.from_state(sst, mats, threads=kw["threads"], augers=hooks)
-        for h in hooks:
-            h.rebuild(sim, None)
-    else:
-        sim = _ResumedClumps.from_state(sst, mats, threads=kw["threads"])
-        for k in _CLUMP_STATE:
-            a = meta["arrays"]["clump" + k]
-            setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen"
-                                                 else a.dtype))
-        sim.nb = int(sim.com.shape[0])
+    hooks = []
+    if ch.shape == "spheres" and ch.nb_base:
+        sink = Sink(ch.r.size + ch.nb_base)
+        sink.parked[ch.r.size:] = True
+        hooks = [sink]
+    cls = Simulation if ch.shape == "spheres" else CE.ClumpSimulation
+    sim = CK.restore_simulation(cls, sst, mats, threads=kw["threads"], hooks=hooks,
+                                arrays=meta["arrays"])
+    for h in hooks:
+        h.rebuild(sim, None)
     sim.watchdog = kw["watchdog"]
     return sim, st
 
