@@ -24,9 +24,11 @@ index into the same table, so a wall contact mixes exactly as a particle contact
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+
+from rpud.fields import check, param
 
 # columns of the pair table
 P_ESTAR = 0  #: effective Young's modulus E* (Pa)
@@ -41,23 +43,13 @@ N_PAIR = 5
 class Material:
     """Elastic solid of a particle or a wall."""
 
-    density: float = field(default=2900.0, metadata={
-        "unit": "kg/m^3", "gt": 0.0, "le": 30000.0, "doc": "density", "source": "DESIGN.md s6"})
-    youngs_modulus: float = field(default=2.6e7, metadata={
-        "unit": "Pa", "gt": 0.0, "le": 1e13,
-        "doc": "Young's modulus E (chips: E = 2 G (1 + nu) with the reduced G = 1e7 Pa)",
-        "source": "DESIGN.md s6"})
-    poisson_ratio: float = field(default=0.3, metadata={
-        "unit": "1", "gt": -1.0, "lt": 0.5, "doc": "Poisson ratio", "source": "DESIGN.md s6"})
+    density: float = param(2900.0, "kg/m^3", "density", "DESIGN.md s6", gt=0.0, le=30000.0)
+    youngs_modulus: float = param(2.6e7, "Pa", "Young's modulus E (chips: E = 2 G (1 + nu) with "
+                                  "the reduced G = 1e7 Pa)", "DESIGN.md s6", gt=0.0, le=1e13)
+    poisson_ratio: float = param(0.3, "1", "Poisson ratio", "DESIGN.md s6", gt=-1.0, lt=0.5)
 
     def __post_init__(self):
-        for key, lo, hi in (("density", 0.0, np.inf), ("youngs_modulus", 0.0, np.inf)):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and v > lo):
-                raise ValueError(f"{key} = {v}: must be finite and > {lo}; allowed: (0, inf)")
-        if not (-1.0 < self.poisson_ratio < 0.5):
-            raise ValueError(f"poisson_ratio = {self.poisson_ratio}: not a stable isotropic solid;"
-                             " allowed: (-1, 0.5)")
+        check(self)
 
     @property
     def shear_modulus(self) -> float:
@@ -68,23 +60,15 @@ class Material:
 class Interaction:
     """Properties of a contact pair (restitution, friction, rolling friction)."""
 
-    restitution: float = field(default=0.5, metadata={
-        "unit": "1", "gt": 0.0, "le": 1.0, "doc": "normal coefficient of restitution e",
-        "source": "DESIGN.md s6"})
-    friction: float = field(default=0.6, metadata={
-        "unit": "1", "ge": 0.0, "le": 10.0, "doc": "sliding (static) friction coefficient mu_s",
-        "source": "DESIGN.md s6"})
-    rolling_friction: float = field(default=0.1, metadata={
-        "unit": "1", "ge": 0.0, "le": 10.0, "doc": "rolling friction coefficient mu_r",
-        "source": "DESIGN.md s6"})
+    restitution: float = param(0.5, "1", "normal coefficient of restitution e", "DESIGN.md s6",
+                               gt=0.0, le=1.0)
+    friction: float = param(0.6, "1", "sliding (static) friction coefficient mu_s",
+                            "DESIGN.md s6", ge=0.0, le=10.0)
+    rolling_friction: float = param(0.1, "1", "rolling friction coefficient mu_r",
+                                    "DESIGN.md s6", ge=0.0, le=10.0)
 
     def __post_init__(self):
-        if not (0.0 < self.restitution <= 1.0):
-            raise ValueError(f"restitution = {self.restitution}: allowed: (0, 1]")
-        for key in ("friction", "rolling_friction"):
-            v = getattr(self, key)
-            if not (np.isfinite(v) and 0.0 <= v <= 10.0):
-                raise ValueError(f"{key} = {v}: allowed: [0, 10]")
+        check(self)
 
 
 def effective_youngs_modulus(m1: Material, m2: Material) -> float:
