@@ -238,24 +238,29 @@ def test_bonded_chips_hold_at_rest_and_bonds_never_reform():
 
 def test_rotary_only_scene_on_a_long_flute_packs():
     # chips.tool.amplitude = 0 puts the flute bottom at d_max: on a 15 mm flute with an 8 mm bed
-    # the exit height (flute top) is below fill_factor h_bed = 16 mm. The scene is physical
-    # (the bed stands well below the flute top) and must not be refused for the packing's
-    # insertion column: the column is lowered below the exit height instead.
+    # the exit height (flute top) is below the insertion column, fill_factor h_bed = 16 mm. The
+    # scene is physical (the bed stands well below the flute top) and must not be refused for
+    # the packing: the packing's borehole wall reaches up to the column's top instead.
     sec = T.Transport(h_bed=8e-3, d_min=0.9e-3, d_max=0.9e-3, psd="mono")
     world = T.build_world(P, sec, T.Auger(flute_length=15e-3),
                           chips.ToolMotion(0.0, 50.0, 120.0))
     assert math.isclose(world.z_exit, 0.9e-3 + 15e-3)
-    assert sec.h_bed < world.h_fill <= world.z_exit - sec.d_max < sec.fill_factor * sec.h_bed
-    # the same geometry scaled down so that it packs in a test: a 5 mm flute, a 3 mm bed of
-    # 0.6 mm chips (exit height 5.6 mm < fill_factor h_bed = 6 mm)
-    small = T.Transport(**{**SEC.__dict__, "h_bed": 3e-3, "clearance": 0.0,
+    assert world.h_fill == sec.fill_factor * sec.h_bed > world.z_exit
+    assert world.packing_cylinders()[0, 5] >= world.h_fill
+    # a shorter flute in a test's size: a 5 mm flute, a 4 mm bed of 0.6 mm chips (exit height
+    # 5.6 mm, the insertion column 8 mm even above the run's borehole wall, 6.8 mm)
+    small = T.Transport(**{**SEC.__dict__, "h_bed": 4e-3, "clearance": 0.0,
                            "settle_time_max": 0.05})
     aug = T.Auger(flute_length=5e-3)
     motion = chips.ToolMotion(0.0, 0.0, 120.0)
     world = T.build_world(P, small, aug, motion)
-    assert world.h_fill < small.fill_factor * small.h_bed
+    assert world.cylinders[0, 5] < world.h_fill < world.packing_cylinders()[0, 5]
     bed = T.prepare(P, small, aug, motion, 1.63)
-    # a 5 mm column at the insertion's ~0.36 solid fraction settles to ~0.6: ~3 mm of bed,
-    # trimmed to h_bed - the bed reaches within two chip diameters of h_bed
+    # the whole column (at the insertion's ~0.36 solid fraction, ~0.6 settled) overfills the
+    # bed: trimmed to h_bed, it reaches within one chip diameter of it, and no chip overlaps
+    # the borehole wall by more than the settled contacts' tolerance (the bounds the packing
+    # test above asks of a default scene)
     assert bed.r.size >= 10
-    assert small.h_bed - 2 * small.d_max < bed.top <= small.h_bed
+    assert small.h_bed - small.d_max <= bed.top <= small.h_bed
+    wall = (np.hypot(bed.x[:, 0], bed.x[:, 1]) + bed.r - world.r_hole) / bed.r
+    assert wall.max() <= P.overlap_tolerance

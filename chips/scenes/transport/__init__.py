@@ -66,13 +66,13 @@ from .clumps import Clumps
 from .load import MeasuredAugerWall, gather_tool_load
 from .observe import Sampler, SpeedMonitor, deepest_overlap, fastest, overlap_ratios
 from .run import FIDELITY, OVERLAP_WARN, Run, blow_up_context, prepare, resume, resume_loaded, run
-from .world import (MAT_CHIP, MAT_ROCK, MAT_STEEL, World, build_world, insertion_column,
-                    scene_speed, time_step, watchdog_energy_scale)
+from .world import (MAT_CHIP, MAT_ROCK, MAT_STEEL, World, build_world, scene_speed, time_step,
+                    watchdog_energy_scale)
 
 __all__ = ["Auger", "Transport", "Sink", "ramp_gravity", "settle", "Frames", "export",
            "write_chips_vtu", "Spheres", "BondHook", "Bonded", "Clumps", "MeasuredAugerWall",
            "gather_tool_load", "Sampler", "SpeedMonitor", "deepest_overlap", "fastest",
            "overlap_ratios", "FIDELITY", "OVERLAP_WARN", "Run", "blow_up_context", "prepare",
            "resume", "resume_loaded", "run", "MAT_CHIP", "MAT_ROCK", "MAT_STEEL", "World",
-           "build_world", "insertion_column", "scene_speed", "time_step",
+           "build_world", "scene_speed", "time_step",
            "watchdog_energy_scale"]

@@ -90,7 +90,9 @@ class Clumps(Spheres):
         wd = Watchdog(p.watchdog_interval, p.watchdog_factor, energy_scale=scale)
         sim = CE.ClumpSimulation(ch.com, ch.quat, ch.mass, ch.inertia, ch.owner, ch.offsets,
                                  ch.radius, np.zeros(ch.radius.size, np.int32), world.materials,
-                                 world.ptab, planes=world.planes, cylinders=world.cylinders,
+                                 world.ptab, planes=world.planes,
+                                 cylinders=world.cylinders if measured
+                                 else world.packing_cylinders(),
                                  gravity=(0.0, 0.0, -gravity), dt=dt, skin=p.skin,
                                  rolling=p.contact.rolling, threads=p.threads,
                                  overlap_tolerance=p.overlap_tolerance, watchdog=wd,

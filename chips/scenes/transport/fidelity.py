@@ -56,13 +56,15 @@ class Spheres:
 
     # -- engine: the one place this fidelity builds (and restores) its simulation
     def simulation(self, x, r, motion, gravity, dt, energy_scale, measured=True, hooks=()):
-        """(engine, auger wall, sink) of spheres at x, r (input order)."""
+        """(engine, auger wall, sink) of spheres at x, r (input order); measured = False:
+        the packing's (no load measurement, `World.packing_cylinders`)."""
         p, world = self.params, self.world
         aug = (MeasuredAugerWall if measured else AugerWall)(world.geom, motion, MAT_STEEL)
         sink = Sink(r.size)
         wd = Watchdog(p.watchdog_interval, p.watchdog_factor, energy_scale=energy_scale)
         sim = Simulation(x, r, np.zeros(r.size, dtype=np.int32), world.materials, world.ptab,
-                         planes=world.planes, cylinders=world.cylinders,
+                         planes=world.planes,
+                         cylinders=world.cylinders if measured else world.packing_cylinders(),
                          gravity=(0.0, 0.0, -gravity), dt=dt, skin=p.skin,
                          rolling=p.contact.rolling, threads=p.threads,
                          overlap_tolerance=p.overlap_tolerance, watchdog=wd,

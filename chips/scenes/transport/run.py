@@ -341,12 +341,6 @@ def run(params, sec: Transport, auger: Auger, gravity: float, motion, *, progres
     scale = watchdog_energy_scale(params, world, wmotion, motion, gravity, float(mass.sum()),
                                   m_chip_max)
     sim, aug = fid.start(ch, wmotion, gravity, dt, scale)
-    if world.h_fill < sec.fill_factor * sec.h_bed:
-        warnings = list(warnings) + [
-            f"packing: insertion column lowered to {world.h_fill:.4g} m below the exit height "
-            f"{world.z_exit:.4g} m (fill_factor h_bed = {sec.fill_factor * sec.h_bed:.4g} m); "
-            f"bed top {ch.bed['top']:.4g} m for h_bed = "
-            f"{sec.h_bed:.4g} m"]
     x0 = fid.initial_positions(ch, sim)
     n = mass.size
     ntr = min(sec.n_tracked, n)

@@ -29,17 +29,21 @@ class World:
     r_hole: float
     z_exit: float
     z_top: float
-    h_fill: float = 0.0   #: height of the insertion column of the packing (`insertion_column`)
+    h_fill: float = 0.0   #: height of the packing's insertion column, fill_factor h_bed
 
-
-def insertion_column(sec: Transport, z_exit: float) -> float:
-    """Height of the packing's insertion column: fill_factor h_bed, lowered where that would
-    reach the exit height (a rotary-only tool, amplitude 0, sits low: its flute top can be
-    below 2 h_bed) to z_exit - d_max, so no chip is inserted where it would count as having
-    left the flute. A packing detail never refuses a physical scene: the lower column inserts
-    fewer chips (the settled bed may then stay below h_bed - said in the warnings and in
-    the summary's bed_top_m)."""
-    return min(sec.fill_factor * sec.h_bed, z_exit - sec.d_max)
+    def packing_cylinders(self) -> np.ndarray:
+        """The borehole wall of the packing: the run's, extended up to the insertion column's
+        top where the column reaches above the run's wall (a rotary-only tool, amplitude 0,
+        sits low: its flute top can be below fill_factor h_bed). The chips inserted above the
+        flight rain down along the shaft into the flute and settle; the trim to h_bed keeps
+        none of them above the flute. A packing detail never refuses a physical scene."""
+        cyl = self.cylinders
+        top = self.h_fill + (cyl[0, 5] - self.z_exit)
+        if top <= cyl[0, 5]:
+            return cyl
+        cyl = cyl.copy()
+        cyl[0, 5] = top
+        return cyl
 
 
 def build_world(params, sec: Transport, auger: Auger, motion) -> World:
@@ -71,7 +75,7 @@ def build_world(params, sec: Transport, auger: Auger, motion) -> World:
     cyl = np.zeros((1, CY_COLS))
     cyl[0] = [0.0, 0.0, r_hole, 1.0, -sec.d_max, z_top, 0.0, MAT_ROCK]
     return World(geom, mats, ptab, planes, cyl, r_hole, z_exit, z_top,
-                 insertion_column(sec, z_exit))
+                 sec.fill_factor * sec.h_bed)
 
 
 def time_step(params, world: World, r, mass):
