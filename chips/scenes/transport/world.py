@@ -64,10 +64,10 @@ def build_world(params, sec: Transport, auger: Auger, motion) -> World:
         raise ValueError(f"d_max = {sec.d_max} m: does not fit between shaft and borehole; "
                          f"allowed: < {2 * (r_hole - geom.shaft_radius):.4g} m")
     z_exit = sec.exit_height if sec.exit_height > 0 else zb + geom.flute_length
-    if not z_exit > sec.h_bed + sec.d_max:
+    if not z_exit > sec.h_bed:
         raise ValueError(f"h_bed = {sec.h_bed} m: the bed reaches the exit height {z_exit:.4g} "
                          f"m (the top of the flight, or transport.exit_height); allowed: < "
-                         f"exit height - d_max = {z_exit - sec.d_max:.4g} m")
+                         f"{z_exit:.4g} m")
     z_top = z_exit + 2 * sec.d_max
     planes = np.zeros((1, PL_COLS))
     planes[0, 5] = 1.0
