@@ -27,9 +27,10 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from rpud.fields import check, param
+from rpud.fields import param
 
 from .kernels import auger as ka
+from .params import Auger
 
 _TWO_PI = 2.0 * math.pi
 
@@ -38,44 +39,19 @@ _TWO_PI = 2.0 * math.pi
 # configuration
 # =============================================================================================
 @dataclass(frozen=True)
-class AugerGeometry:
-    """Analytic auger (SI units; tool frame). See the module docstring for the solid."""
+class AugerGeometry(Auger):
+    """Analytic auger (SI units; tool frame): the config section `chips.params.Auger` (its
+    fields, bounds and checks, and the pitch) placed with its flute bottom at `z_bottom`. See
+    the module docstring for the solid."""
 
-    shaft_diameter: float = param(1.0e-3, "m", "shaft (core) diameter", "DESIGN.md s6",
-                                  gt=0.0, le=0.5)
-    outer_diameter: float = param(3.0e-3, "m", "outer diameter of the flight", "DESIGN.md s6",
-                                  gt=0.0, le=0.5)
-    flight_thickness: float = param(0.25e-3, "m", "flight thickness measured along the axis",
-                                    "DESIGN.md s6", gt=0.0, le=0.5)
-    lift_angle_deg: float = param(20.0, "deg", "lift (helix) angle at the OUTER radius: pitch "
-                                  "= pi D tan(alpha)", "DESIGN.md s6", gt=0.0, lt=90.0)
-    flute_length: float = param(12.0e-3, "m", "axial length of the flight (it spans z_bottom "
-                                ".. z_bottom + flute_length)", "DESIGN.md s6", gt=0.0, le=10.0)
     z_bottom: float = param(0.0, "m", "tool-frame z of the flute bottom (start of the flight, "
                             "top of the tip)", ge=-10.0, le=10.0)
-    handedness: int = param(1, "1", "+1 right-handed (z rises with +theta), -1 left-handed",
-                            choices=(-1, 1))
-    tip_length: float = param(0.0, "m", "length of the conical tip below z_bottom (base radius "
-                              "= outer radius); 0 = flat end (disc of the outer radius at "
-                              "z_bottom)", ge=0.0, le=0.5)
 
-    def __post_init__(self):
-        for f in fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-                raise ValueError(f"{f.name} = {v!r}: not a number; allowed: a finite number")
-        check(self)
-        if not self.outer_diameter > self.shaft_diameter:
-            raise ValueError(f"outer_diameter = {self.outer_diameter} m: the flight must stand "
-                             f"out of the shaft; allowed: > shaft_diameter = "
-                             f"{self.shaft_diameter} m")
-        if not self.flight_thickness < self.pitch:
-            raise ValueError(f"flight_thickness = {self.flight_thickness} m: thicker than the "
-                             f"pitch p = pi D tan(alpha) = {self.pitch:.6g} m (the turns would "
-                             f"merge); allowed: (0, {self.pitch:.6g}) m")
-        if not self.flute_length > self.flight_thickness:
-            raise ValueError(f"flute_length = {self.flute_length} m: shorter than the flight "
-                             f"thickness; allowed: > flight_thickness = {self.flight_thickness} m")
+    @classmethod
+    def of(cls, auger: Auger, z_bottom: float) -> "AugerGeometry":
+        """The auger of the config section `auger` with its flute bottom at `z_bottom`."""
+        return cls(**{f.name: getattr(auger, f.name) for f in fields(Auger)},
+                   z_bottom=z_bottom)
 
     @property
     def shaft_radius(self) -> float:
@@ -84,11 +60,6 @@ class AugerGeometry:
     @property
     def outer_radius(self) -> float:
         return 0.5 * self.outer_diameter
-
-    @property
-    def pitch(self) -> float:
-        """Axial advance of the helix per turn, p = pi D tan(alpha) (m)."""
-        return math.pi * self.outer_diameter * math.tan(math.radians(self.lift_angle_deg))
 
     @property
     def lead_per_radian(self) -> float:

@@ -23,9 +23,9 @@ volume fraction of the spheres). The body mass itself was tried first (as LIGGGH
 for M over-damps past the explicit stability limit.
 
 Bodies can be frozen (`frozen[b] = True`): not integrated (the transport scene parks chips that
-left the domain this way). Checkpoint/resume of clump runs: the transport scene's
-`ClumpRun` (chips/scenes/transport_clumps.py) and the repose pour save the rigid-body arrays
-beside the engine state (docs/chips_checkpoint.md).
+left the domain this way). Checkpoint/resume of clump runs: the transport scene (chips/scenes/transport/clumps.py) and
+the repose pour save the rigid-body arrays beside the engine state (`chips.checkpoint.
+clump_arrays`, restored by `chips.checkpoint.restore_simulation`; docs/chips_checkpoint.md).
 """
 from __future__ import annotations
 
