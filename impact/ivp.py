@@ -59,7 +59,7 @@ per second at 3e-6 m/s with e = 0.3 (an endless ping-pong, Zeno-like).
 Energy accumulators are extra ODE states (exact quadratures at the integrator's accuracy):
 W_drive_cont = int lambda_0 u' dt (stuck horn contact), W_rock = int f_R z_b' dt, W_hdamp =
 int c_h p'^2 dt; the impact losses and impulse drive work are summed per impact.  The ledger of
-``impact.stage.finish`` therefore closes to the integrator tolerance (not round-off).
+``impact.post.finish`` therefore closes to the integrator tolerance (not round-off).
 """
 from __future__ import annotations
 
@@ -72,6 +72,7 @@ from scipy.integrate import solve_ivp
 
 from .model import IC, IS, I1, NX, Model
 from .params import Params
+from .raw import Raw
 
 E_BOUNCE, E_STICK, E_RELEASE, E_ROCK_CLOSE, E_ROCK_OPEN = 0, 1, 2, 3, 4
 PAIRS = 4
@@ -246,11 +247,10 @@ def _state11(sys_: System, t, y):
 
 
 def run_ivp(params: Params, mdl: Model, progress=None, initial=None):
-    """Run the reference integration; returns :class:`impact.stage.Raw`.
+    """Run the reference integration; returns :class:`impact.raw.Raw`.
 
     ``initial`` = (x (11,), hs, ts, stop, rock) overrides the initial state (as ``run_event``).
     """
-    from .stage import Raw
     sy = System(mdl)
     n = sy.n
     opt = params.ivp

@@ -8,6 +8,7 @@ import numpy as np
 from .contact import contact_duration, fit_damping
 from .model import NX, Model
 from .params import Params
+from .raw import Raw
 
 
 def pair_masses(mdl: Model) -> np.ndarray:
@@ -41,7 +42,6 @@ def dt_limit(params: Params, mdl: Model) -> tuple[float, str]:
 
 def run_penalty(params: Params, mdl: Model, progress=None):
     from . import _penalty_kernel as pk
-    from .stage import Raw
     pen = params.penalty
     lim, why = dt_limit(params, mdl)
     if pen.dt > lim:

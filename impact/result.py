@@ -115,7 +115,7 @@ class Result:
     interval_cv: float
     interval_hist_edges_s: np.ndarray
     interval_hist_counts: np.ndarray
-    energy_per_hit_j: float          # blow energy, see impact.stage.hit_energies
+    energy_per_hit_j: float          # blow energy, see impact.post.hit_energies
     tool_work_per_hit_j: float       # signed mean impulse work on the tool per hit
     impulse_per_hit_n_s: float
     power_w: float
@@ -203,7 +203,7 @@ class Result:
         e = self.interval_hist_edges_s
         if e.size > 1:
             ax.bar(e[:-1] * 1e3, self.interval_hist_counts, width=np.diff(e) * 1e3, align="edge")
-            if e[0] > 0 and e[-1] > 10 * e[0]:       # log-spaced bins (impact.stage.finish)
+            if e[0] > 0 and e[-1] > 10 * e[0]:       # log-spaced bins (impact.post.finish)
                 ax.set_xscale("log")
         ax.set_xlabel("interval between tool hits (ms)")
         ax.set_ylabel("count")

@@ -272,7 +272,8 @@ def penalty_breakdown(ratios=(400, 200, 100, 50, 20, 8, 4, 2, 1.5, 1.0), tol: fl
 def _bounce_no_rule(quick: bool = False) -> dict:
     """Free mass dropped on a still horn with stick_velocity = 0 (child-process body)."""
     from .model import I1, IC, IZB, IZF, NX
-    from .stage import build_model, run_event
+    from .event import run_event
+    from .stage import build_model
     cfg = CONFIG["quick" if quick else "full"]
     g, h0, e = 9.81, 3e-3, 0.8
     p = Params(t_end=cfg["zeno_t_end"], settle=0.0, gravity=-g,

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import impact
-from impact import stage as st
-from impact._event_kernel import impact_lcp, impact_map
+from impact.event import run_event
+from impact.lcp import impact_lcp, impact_map
 from impact.model import I1, IC, IS, IV, IVB, IVF, IZB, IZF, NX, gap_rows
 from impact.params import (Body, Drive, EventOptions, FreeMass, Horn, Output, Params,
                            Restitution, Rock, Tool)
@@ -141,7 +141,7 @@ def test_bounce_sequence_and_sticking_time_geometric_series(e):
     mdl = impact.build_model(p)
     x = np.zeros(NX)
     x[IZF], x[IZB], x[IC], x[I1] = h0, mdl.r_min, 1.0, 1.0   # tool seated on its rear stop
-    raw = st.run_event(p, mdl, initial=(x, 0, 0, 1, 0))
+    raw = run_event(p, mdl, initial=(x, 0, 0, 1, 0))
     horn = raw.ev_pair == 0
     t_ev, kinds, v_ev = raw.ev_t[horn], raw.ev_kind[horn], raw.ev_v[horn]
     v0, t1 = math.sqrt(2 * g * h0), math.sqrt(2 * h0 / g)
@@ -167,7 +167,7 @@ def test_elastic_run_conserves_energy_over_1e4_impacts():
     mdl = impact.build_model(p)
     x, mode = mdl.initial_state()
     x[IVF] = 3.0
-    raw = st.run_event(p, mdl, initial=(x, 0, 0, 0, mode // 12))
+    raw = run_event(p, mdl, initial=(x, 0, 0, 0, mode // 12))
     n_imp = int(np.sum(raw.ev_kind <= 1))
     assert n_imp >= 10_000
     assert np.all(raw.ev_loss == 0.0) and raw.acc[3:7].sum() == 0.0

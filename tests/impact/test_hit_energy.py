@@ -1,4 +1,4 @@
-"""Energy per tool hit: definition (impact.stage.hit_energies) against two-body closed forms,
+"""Energy per tool hit: definition (impact.post.hit_energies) against two-body closed forms,
 and the coupled reference drive (20 kHz, 17 um tip amplitude) without missed roots."""
 import dataclasses as dc
 
@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import impact
-from impact import stage as st
+from impact.event import run_event
+from impact.post import finish
 from impact.model import I1, IC, IVB, IVF, IZB, IZF, NX
 from impact.params import Drive, Output, Params
 from impact.result import HornDrive
@@ -22,8 +23,8 @@ def _one_hit(v_f, v_b):
     x[IZB] = mdl.z_R - 1e-7              # just off the rock, tool free between its stops
     x[IZF] = x[IZB] - 1e-6
     x[IVF], x[IVB], x[IC], x[I1] = v_f, v_b, 1.0, 1.0
-    raw = st.run_event(p, mdl, initial=(x, 0, 0, 0, 0))
-    return p, mdl, raw, st.finish(p, mdl, raw, "event")
+    raw = run_event(p, mdl, initial=(x, 0, 0, 0, 0))
+    return p, mdl, raw, finish(p, mdl, raw, "event")
 
 
 def _closed_form(mdl, v_f, v_b):
