@@ -10,37 +10,9 @@ drilling downward, 1.63 m/s^2 on the Moon; negative: the horn is below the free 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
-
-def _check(obj, prefix: str = "") -> None:
-    """Check gt/ge/lt/le/choices metadata and finiteness of every scalar field."""
-    for f in fields(obj):
-        v = getattr(obj, f.name)
-        md = f.metadata
-        key = prefix + f.name
-        unit = md.get("unit", "")
-        if v is None or isinstance(v, bool):
-            continue
-        if isinstance(v, (int, float)):
-            if isinstance(v, float) and not math.isfinite(v):
-                raise ValueError(f"{key} = {v} {unit}".rstrip()
-                                 + ": not a finite number; allowed: a finite number")
-            bad = ((md.get("gt") is not None and not v > md["gt"])
-                   or (md.get("ge") is not None and not v >= md["ge"])
-                   or (md.get("lt") is not None and not v < md["lt"])
-                   or (md.get("le") is not None and not v <= md["le"]))
-            if bad:
-                lo = (f"> {md['gt']}" if md.get("gt") is not None
-                      else (f">= {md['ge']}" if md.get("ge") is not None else ""))
-                hi = (f"< {md['lt']}" if md.get("lt") is not None
-                      else (f"<= {md['le']}" if md.get("le") is not None else ""))
-                rng = " and ".join(s for s in (lo, hi) if s)
-                raise ValueError(f"{key} = {v} {unit}: out of range; allowed: {rng} {unit}"
-                                 .replace("  ", " ").rstrip())
-        if "choices" in md and v not in md["choices"]:
-            raise ValueError(f"{key} = {v!r}: unknown value; allowed: "
-                             + ", ".join(map(str, md["choices"])))
+from rpud.fields import check
 
 
 @dataclass(frozen=True)
@@ -62,7 +34,7 @@ class Drive:
         "doc": "prescribed horn-tip displacement phase at t = 0"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
         if self.frequency == 0.0 and self.amplitude != 0.0:
             raise ValueError(f"frequency = 0.0 Hz with amplitude = {self.amplitude} m: a "
                              "vibrating horn needs a frequency; allowed: frequency > 0 Hz, or "
@@ -89,7 +61,7 @@ class Horn:
         "doc": "modal damping ratio of the compliant horn (Q = 1 / (2 zeta) = 250)"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -110,7 +82,7 @@ class Body:
         "doc": "preload spring stiffness k_p (preload_model = 'spring')"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -123,7 +95,7 @@ class FreeMass:
         "doc": "initial gap horn tip -> tool head minus the free-mass length"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -147,7 +119,7 @@ class Tool:
         "doc": "coefficient of restitution at the travel-limit stops"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -164,7 +136,7 @@ class Rock:
                "that pushes the tool deeper is refused"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -177,7 +149,7 @@ class Restitution:
         "doc": "Newton coefficient of restitution free mass / tool head"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -194,7 +166,7 @@ class EventOptions:
         "ge": 10, "le": 10**9, "doc": "refuse to go on after this many events"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -222,7 +194,7 @@ class PenaltyOptions:
         "doc": "impact speed the contact duration is computed for (checked during the run)"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -233,7 +205,7 @@ class IvpOptions:
     atol: float = field(default=1e-14, metadata={"gt": 0.0, "le": 1e-3, "doc": "absolute tolerance"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -245,7 +217,7 @@ class Output:
         "ge": 2, "le": 10000, "doc": "bins of the impact-interval histogram"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -277,7 +249,7 @@ class Params:
     output: Output = field(default_factory=Output)
 
     def __post_init__(self):
-        _check(self)
+        check(self)
         if self.settle >= self.t_end:
             raise ValueError(f"settle = {self.settle} s: the statistics window would be empty; "
                              f"allowed: settle < t_end = {self.t_end} s")

@@ -10,41 +10,13 @@ to the dataclass (``rpud.config`` prefixes the section path).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
+
+from rpud.fields import check
 
 REFERENCE_LEG_LENGTH = 0.028114
 """Leg 1 length (m) that puts the first (tangential) V-frame mode at 20.0 kHz with the beam
 (Timoshenko) fidelity, steel legs 6 x 6 mm, alpha 30 deg, leg 2 longer by 1 mm (``tune``)."""
-
-
-def _check(obj, prefix: str = "") -> None:
-    """Check gt/ge/lt/le/choices metadata and finiteness of every scalar field."""
-    for f in fields(obj):
-        v = getattr(obj, f.name)
-        md = f.metadata
-        key = prefix + f.name
-        unit = md.get("unit", "")
-        if v is None or isinstance(v, bool):
-            continue
-        if isinstance(v, (int, float)):
-            if isinstance(v, float) and not math.isfinite(v):
-                raise ValueError(f"{key} = {v} {unit}".rstrip()
-                                 + ": not a finite number; allowed: a finite number")
-            bad = ((md.get("gt") is not None and not v > md["gt"])
-                   or (md.get("ge") is not None and not v >= md["ge"])
-                   or (md.get("lt") is not None and not v < md["lt"])
-                   or (md.get("le") is not None and not v <= md["le"]))
-            if bad:
-                lo = (f"> {md['gt']}" if md.get("gt") is not None
-                      else (f">= {md['ge']}" if md.get("ge") is not None else ""))
-                hi = (f"< {md['lt']}" if md.get("lt") is not None
-                      else (f"<= {md['le']}" if md.get("le") is not None else ""))
-                rng = " and ".join(s for s in (lo, hi) if s)
-                raise ValueError(f"{key} = {v} {unit}: out of range; allowed: {rng} {unit}"
-                                 .replace("  ", " ").rstrip())
-        if "choices" in md and v not in md["choices"]:
-            raise ValueError(f"{key} = {v!r}: unknown value; allowed: "
-                             + ", ".join(map(str, md["choices"])))
 
 
 @dataclass(frozen=True)
@@ -69,7 +41,7 @@ class BaseMotion:
                                        "(None: unknown, efficiency = nan)"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -115,7 +87,7 @@ class Oscillator:
                "frequency (the V must be resonant at the transducer's frequency)"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
         if self.leg_length + self.leg_length_delta <= 0.0:
             raise ValueError(f"leg_length_delta = {self.leg_length_delta} m: leg 2 length "
                              f"{self.leg_length + self.leg_length_delta} m is not positive; "
@@ -138,7 +110,7 @@ class TipEllipse:
                "forward drive)"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -170,7 +142,7 @@ class FrictionDrive:
         "doc": "passive load torque T_L (resists rotation; never drives the rotor backward)"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
     @property
     def preload(self) -> float:
@@ -197,7 +169,7 @@ class TimeOptions:
         "doc": "refuse a time step with fewer steps than this inside one contact period"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -211,7 +183,7 @@ class FEOptions:
     n_modes: int = field(default=8, metadata={
         "ge": 1, "le": 100, "doc": "eigenpairs computed (lowest first, roots clamped)"})
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 @dataclass(frozen=True)
@@ -234,7 +206,7 @@ class Params:
         "ge": 2, "le": 100000, "doc": "points of the torque-speed curve"})
 
     def __post_init__(self):
-        _check(self)
+        check(self)
 
 
 PRESETS = {
