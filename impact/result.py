@@ -14,14 +14,13 @@ Statistics (``stats``) are computed over the window t >= settle:
 from __future__ import annotations
 
 import csv
-import json
 import math
-import os
-import tempfile
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from rpud import npz
 
 from .model import PAIR_NAMES
 
@@ -146,39 +145,12 @@ class Result:
         }
 
     def to_npz(self, path) -> Path:
-        """Write atomically (temp file + os.replace)."""
-        path = Path(path)
-        data = {}
-        for fl in fields(self):
-            v = getattr(self, fl.name)
-            if fl.name == "warnings":
-                data["warnings"] = np.array(json.dumps(list(v)))
-            else:
-                data[fl.name] = np.asarray(v)
-        fd, tmp = tempfile.mkstemp(suffix=".npz", dir=path.parent if str(path.parent) else ".")
-        os.close(fd)
-        try:
-            np.savez(tmp, **data)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        """Write atomically in the one npz convention of every stage result (``rpud.npz``)."""
+        return npz.save(self, path)
 
     @classmethod
     def from_npz(cls, path) -> "Result":
-        with np.load(path, allow_pickle=False) as z:
-            kw = {}
-            for fl in fields(cls):
-                if fl.name == "warnings":
-                    kw[fl.name] = tuple(json.loads(str(z["warnings"])))
-                else:
-                    a = z[fl.name]
-                    if a.ndim == 0:
-                        a = a.item()
-                    kw[fl.name] = a
-        return cls(**kw)
+        return npz.load(cls, path)
 
     # ---------------------------------------------------------------- figures
     def raster_figure(self):

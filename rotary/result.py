@@ -1,14 +1,13 @@
 """Result of the ``rotary`` stage: frozen dataclass of arrays/floats/strings + I/O and figures."""
 from __future__ import annotations
 
-import json
 import math
-import os
-import tempfile
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from rpud import npz
 
 RPM_PER_RAD_S = 60.0 / (2.0 * math.pi)
 
@@ -105,48 +104,13 @@ class Result:
 
     # ------------------------------------------------------------------ npz I/O
     def to_npz(self, path) -> Path:
-        """Write atomically (temp file + os.replace)."""
-        path = Path(path)
-        data = {}
-        for fl in fields(self):
-            v = getattr(self, fl.name)
-            if fl.name == "fe_point_data":
-                for k, a in v.items():
-                    data["fe_point_data__" + k] = np.asarray(a)
-            elif fl.name == "warnings":
-                data["warnings"] = np.array(json.dumps(list(v)))
-            else:
-                data[fl.name] = np.asarray(v)
-        fd, tmp = tempfile.mkstemp(suffix=".npz", dir=path.parent or ".")
-        os.close(fd)
-        try:
-            np.savez(tmp, **data)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        """Write atomically in the one npz convention of every stage result (``rpud.npz``:
+        ``fe_point_data`` as ``fe_point_data/<key>`` entries)."""
+        return npz.save(self, path)
 
     @classmethod
     def from_npz(cls, path) -> "Result":
-        with np.load(path, allow_pickle=False) as z:
-            kw = {}
-            pd = {}
-            for k in z.files:
-                if k.startswith("fe_point_data__"):
-                    pd[k[len("fe_point_data__"):]] = z[k]
-            for fl in fields(cls):
-                if fl.name == "fe_point_data":
-                    kw[fl.name] = pd
-                elif fl.name == "warnings":
-                    kw[fl.name] = tuple(json.loads(str(z["warnings"])))
-                else:
-                    a = z[fl.name]
-                    if a.ndim == 0:
-                        a = a.item()
-                    kw[fl.name] = a
-        return cls(**kw)
+        return npz.load(cls, path)
 
     # ------------------------------------------------------------------ export
     def torque_speed_figure(self):

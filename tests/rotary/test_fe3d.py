@@ -1,4 +1,6 @@
-"""fe3d: prismatic bar against beam theory, mesh convergence, mesh conformity."""
+"""fe3d: prismatic bar against beam theory, mesh convergence, mesh conformity, stage result
+(VTU, npz round trip)."""
+import dataclasses
 import math
 
 import numpy as np
@@ -67,6 +69,16 @@ def test_fe3d_stage_symmetric_v_and_vtu(tmp_path):
                       base=rotary.BaseMotion(source="prescribed"))
     r = rotary.solve(p)
     assert r.tip_At_m < 1e-6 * r.tip_An_m
+    # npz round trip (rpud.npz: fe_point_data as "fe_point_data/<key>"): every field equal
+    r2 = rotary.Result.from_npz(r.to_npz(tmp_path / "rotary.npz"))
+    assert r.fe_point_data and r2.fe_point_data.keys() == r.fe_point_data.keys()
+    for f in dataclasses.fields(r):
+        a, b = getattr(r, f.name), getattr(r2, f.name)
+        assert type(a) is type(b), f.name
+        for k in (a if isinstance(a, dict) else [None]):
+            u, v = (a[k], b[k]) if k is not None else (a, b)
+            assert np.asarray(u).dtype == np.asarray(v).dtype, f.name
+            np.testing.assert_array_equal(u, v, err_msg=f"{f.name} {k}")
     files = r.export(tmp_path)
     vtu = [f for f in files if f.suffix == ".vtu"]
     assert vtu
