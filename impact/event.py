@@ -88,6 +88,7 @@ def run_event(params: Params, mdl: Model, progress=None, initial=None) -> Raw:
                         f"rate {fst[4]:.3g})")
     return Raw(t=tout, X=traj, ev_t=evs[0][:nev].copy(), ev_pair=evs[1][:nev].copy(),
                ev_kind=evs[2][:nev].copy(), ev_v=evs[3][:nev].copy(), ev_P=evs[4][:nev].copy(),
-               ev_loss=evs[5][:nev].copy(), ev_dke=evs[6][:nev].copy(), ev_vb=evs[7][:nev].copy(), x0=x0, x_end=x.copy(),
+               ev_loss=evs[5][:nev].copy(), ev_dke=evs[6][:nev].copy(), ev_vb=evs[7][:nev].copy(),
+               x0=x0, x_end=x.copy(),
                acc=acc.copy(), acc_settle=acc_settle, x_settle=x_settle,
                n_steps=int(ist[9]), warnings=warnings)

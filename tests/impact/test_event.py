@@ -8,8 +8,7 @@ import impact
 from impact.event import run_event
 from impact.lcp import impact_lcp, impact_map
 from impact.model import I1, IC, IS, IV, IVB, IVF, IZB, IZF, NX, gap_rows
-from impact.params import (Body, Drive, EventOptions, FreeMass, Horn, Output, Params,
-                           Restitution, Rock, Tool)
+from impact.params import Drive, FreeMass, Horn, Params, Restitution
 
 
 def _model(**kw):
@@ -122,52 +121,31 @@ def test_tool_hit_on_front_stop_drives_body_and_tool_together():
     assert Lc[3] == pytest.approx(0.0, abs=1e-18)     # the held stop does not dissipate
 
 
-def _bounce_params(e=0.8, v_stick=1e-3, d=10e-3, g=9.81, t_end=0.6):
-    # heavy body whose preload balances the weight of body + tool: the horn stands still
-    return Params(t_end=t_end, settle=0.0, gravity=-g,
-                  drive=Drive(source="prescribed", frequency=0.0, amplitude=0.0),
-                  body=Body(mass=1000.0, preload=(1000.0 + 0.015) * g),
-                  free_mass=FreeMass(free_travel=d), tool=Tool(spring=0.0, stroke_rear=1e-3),
-                  restitution=Restitution(horn_free_mass=e), output=Output(interval=1e-3),
-                  event=EventOptions(stick_velocity=v_stick))
-
-
 @pytest.mark.parametrize("e", [0.5, 0.8])
-def test_bounce_sequence_and_sticking_time_geometric_series(e):
+def test_bounce_sequence_and_sticking_time_geometric_series(e, bounce_case):
     """Free mass dropped on a still horn under gravity: t_{n+1} = t_n + 2 e^n v0 / g; the
     chatter rule sticks it at the first impact with e |v-| < v_stick (no Zeno hang)."""
-    g, h0, v_stick = 9.81, 3e-3, 1e-3
-    p = _bounce_params(e=e, v_stick=v_stick, g=g)
-    mdl = impact.build_model(p)
-    x = np.zeros(NX)
-    x[IZF], x[IZB], x[IC], x[I1] = h0, mdl.r_min, 1.0, 1.0   # tool seated on its rear stop
-    raw = run_event(p, mdl, initial=(x, 0, 0, 1, 0))
+    v_stick = 1e-3
+    p, mdl, initial, cf = bounce_case(e, "event", v_stick)
+    raw = run_event(p, mdl, initial=initial)
     horn = raw.ev_pair == 0
     t_ev, kinds, v_ev = raw.ev_t[horn], raw.ev_kind[horn], raw.ev_v[horn]
-    v0, t1 = math.sqrt(2 * g * h0), math.sqrt(2 * h0 / g)
-    n_stick = math.ceil(math.log(v_stick / (e * v0)) / math.log(e))   # first n: e^(n+1) v0 < vs
-    tn = t1 + np.concatenate([[0.0], np.cumsum(2 * v0 * e ** np.arange(1, n_stick + 1) / g)])
+    n_stick, g = cf["n_stick"], cf["g"]
     assert t_ev.size == n_stick + 1
     assert np.all(kinds[:-1] == 0) and kinds[-1] == 1            # bounces, then stick
-    np.testing.assert_allclose(t_ev, tn, rtol=1e-9)
-    np.testing.assert_allclose(v_ev, -v0 * e ** np.arange(n_stick + 1), rtol=1e-8)
-    t_zeno = t1 + 2 * v0 * e / (g * (1 - e))
+    np.testing.assert_allclose(t_ev, cf["tn"], rtol=1e-9)
+    np.testing.assert_allclose(v_ev, -cf["v0"] * e ** np.arange(n_stick + 1), rtol=1e-8)
+    t_zeno = cf["t_zeno"]
     assert t_ev[-1] < t_zeno and t_zeno - t_ev[-1] < 2 * v_stick / (g * (1 - e))
     # after sticking nothing happens any more, and the free mass rides the horn
     assert not np.any(raw.ev_t[raw.ev_pair == 0] > t_ev[-1])
     assert raw.x_end[IZF] - raw.x_end[0] == pytest.approx(0.0, abs=1e-12)
 
 
-def test_elastic_run_conserves_energy_over_1e4_impacts():
+def test_elastic_run_conserves_energy_over_1e4_impacts(elastic_case):
     """e = 1 everywhere, still horn, elastic rock: E_mech - W_preload - W_gravity constant."""
-    p = Params(t_end=10.0, settle=0.0, drive=Drive(source="prescribed", frequency=0.0,
-                                                  amplitude=0.0),
-               restitution=Restitution(1.0, 1.0), tool=Tool(stop_restitution=1.0),
-               rock=Rock(damping=0.0), output=Output(interval=1e-3))
-    mdl = impact.build_model(p)
-    x, mode = mdl.initial_state()
-    x[IVF] = 3.0
-    raw = run_event(p, mdl, initial=(x, 0, 0, 0, mode // 12))
+    p, mdl, initial = elastic_case("event", 10.0)
+    raw = run_event(p, mdl, initial=initial)
     n_imp = int(np.sum(raw.ev_kind <= 1))
     assert n_imp >= 10_000
     assert np.all(raw.ev_loss == 0.0) and raw.acc[3:7].sum() == 0.0

@@ -7,9 +7,8 @@ import pytest
 
 import impact
 from impact.ivp import PAIRS, System, run_ivp
-from impact.model import I1, IC, IVB, IVF, IX, IZB, IZF, NX
-from impact.params import (Body, Drive, EventOptions, FreeMass, Horn, IvpOptions, Output,
-                           Params, Restitution, Rock, Tool)
+from impact.model import I1, IC, IVB, IX, IZB, IZF, NX
+from impact.params import Body, Drive, Horn, IvpOptions, Output, Params, Tool
 
 
 def _sys(**kw):
@@ -87,37 +86,21 @@ def test_stuck_pair_is_never_pulled():
     assert vp[0] == pytest.approx(vp[2], rel=1e-12)
 
 
-def _bounce_params(e=0.8, v_stick=1e-3, d=10e-3, g=9.81, t_end=0.6):
-    # heavy body whose preload balances the weight of body + tool: the horn stands still
-    return Params(t_end=t_end, settle=0.0, gravity=-g, method="ivp",
-                  drive=Drive(source="prescribed", frequency=0.0, amplitude=0.0),
-                  body=Body(mass=1000.0, preload=(1000.0 + 0.015) * g),
-                  free_mass=FreeMass(free_travel=d), tool=Tool(spring=0.0, stroke_rear=1e-3),
-                  restitution=Restitution(horn_free_mass=e), output=Output(interval=1e-3),
-                  event=EventOptions(stick_velocity=v_stick))
-
-
 @pytest.mark.parametrize("e", [0.5, 0.8])
-def test_bounce_sequence_and_sticking_time_geometric_series(e):
+def test_bounce_sequence_and_sticking_time_geometric_series(e, bounce_case):
     """Free mass dropped from h0 on a still horn: t_{n+1} = t_n + 2 e^n v0 / g, v_n = -e^n v0;
     the chatter rule sticks it at the first impact with e |v-| < v_stick, before the Zeno
     time t1 + 2 e v0 / (g (1 - e)) (body frame: inertial, the preload balances the weight)."""
-    g, h0, v_stick = 9.81, 3e-3, 1e-3
-    p = _bounce_params(e=e, v_stick=v_stick, g=g)
-    mdl = impact.build_model(p)
-    x = np.zeros(NX)
-    x[IZF], x[IZB], x[IC], x[I1] = h0, mdl.r_min, 1.0, 1.0   # tool seated on its rear stop
-    raw = run_ivp(p, mdl, initial=(x, 0, 0, 1, 0))
+    v_stick = 1e-3
+    p, mdl, initial, cf = bounce_case(e, "ivp", v_stick)
+    raw = run_ivp(p, mdl, initial=initial)
     horn = (raw.ev_pair == 0) & (raw.ev_kind <= 1)
     t_ev, kinds, v_ev = raw.ev_t[horn], raw.ev_kind[horn], raw.ev_v[horn]
-    v0, t1 = math.sqrt(2 * g * h0), math.sqrt(2 * h0 / g)
-    n_stick = math.ceil(math.log(v_stick / (e * v0)) / math.log(e))
-    tn = t1 + np.concatenate([[0.0], np.cumsum(2 * v0 * e ** np.arange(1, n_stick + 1) / g)])
-    k = n_stick + 1
+    k, g = cf["n_stick"] + 1, cf["g"]
     assert np.all(kinds[:k - 1] == 0) and kinds[k - 1] == 1      # bounces, then stick
-    np.testing.assert_allclose(t_ev[:k], tn, rtol=1e-8)
-    np.testing.assert_allclose(v_ev[:k], -v0 * e ** np.arange(k), rtol=1e-6)
-    t_zeno = t1 + 2 * v0 * e / (g * (1 - e))
+    np.testing.assert_allclose(t_ev[:k], cf["tn"], rtol=1e-8)
+    np.testing.assert_allclose(v_ev[:k], -cf["v0"] * e ** np.arange(k), rtol=1e-6)
+    t_zeno = cf["t_zeno"]
     assert t_ev[k - 1] < t_zeno and t_zeno - t_ev[k - 1] < 2 * v_stick / (g * (1 - e))
     # afterwards only re-sticks at the recoil speed of the 1000 kg body (the body's recoil lifts
     # the rear stop off the tool - unilateral - and the stop's plastic re-impact lifts the horn
@@ -127,17 +110,11 @@ def test_bounce_sequence_and_sticking_time_geometric_series(e):
     assert raw.x_end[IZF] - raw.x_end[IX] == pytest.approx(0.0, abs=1e-9)   # rides the horn
 
 
-def test_elastic_run_conserves_energy():
+def test_elastic_run_conserves_energy(elastic_case):
     """e = 1 everywhere, still horn, elastic rock: E_mech - W_pre - W_g + W_rock constant to the
     integrator tolerance over ~1000 impacts."""
-    p = Params(t_end=1.0, settle=0.0, method="ivp",
-               drive=Drive(source="prescribed", frequency=0.0, amplitude=0.0),
-               restitution=Restitution(1.0, 1.0), tool=Tool(stop_restitution=1.0),
-               rock=Rock(damping=0.0), output=Output(interval=1e-3))
-    mdl = impact.build_model(p)
-    x, mode = mdl.initial_state()
-    x[IVF] = 3.0
-    raw = run_ivp(p, mdl, initial=(x, 0, 0, 0, mode // 12))
+    p, mdl, initial = elastic_case("ivp", 1.0)
+    raw = run_ivp(p, mdl, initial=initial)
     assert np.sum(raw.ev_kind <= 1) >= 500
     assert raw.acc[3:7].sum() == pytest.approx(0.0, abs=1e-15)
     w_pre, w_g = mdl.position_work(raw.x0, raw.x_end)

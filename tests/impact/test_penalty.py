@@ -6,7 +6,6 @@ import re
 import pytest
 
 import impact
-from impact.contact import contact_duration, fit_damping
 from impact.params import Drive, Params
 from impact.penalty import dt_limit, pair_masses
 
