@@ -26,6 +26,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from rpud.studies import PipelineRunner, SyntheticRunner, factors as F, taguchi  # noqa: E402
+from rpud.pipeline import cpu_model  # noqa: E402
 from rpud.studies.cases import Case, run_cases  # noqa: E402
 
 FULL = 27 * 3 + 3      # the array with 3 seeds, plus the 3-seed confirmation run
@@ -38,16 +39,6 @@ def transport_available(preset: str) -> str | None:
     except Exception as exc:  # noqa: BLE001 - any reason is reported as is
         return f"{type(exc).__name__}: {exc}"
     return None
-
-
-def cpu() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "?"
 
 
 def time_cases(runner, cases, workers: int, root: Path, label: str, executor: str = "local") -> dict:
@@ -83,9 +74,9 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     root = args.out or Path(tempfile.mkdtemp(prefix="rpud-bench-taguchi-"))
     root.mkdir(parents=True, exist_ok=True)
-    print(f"machine: nproc={os.cpu_count()}, cpu: {cpu()}")
+    print(f"machine: nproc={os.cpu_count()}, cpu: {cpu_model()}")
     cases = taguchi.make_cases(taguchi.levels_table(), 3)[:args.cases]
-    result: dict = {"nproc": os.cpu_count(), "cpu": cpu(), "cases": len(cases)}
+    result: dict = {"nproc": os.cpu_count(), "cpu": cpu_model(), "cases": len(cases)}
     if args.synthetic is not None:
         runner, label = SyntheticRunner(sleep_s=args.synthetic), f"synthetic-{args.synthetic:g}s"
         result["mode"] = f"synthetic cases sleeping {args.synthetic} s (no DEM)"

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -24,16 +23,7 @@ from transducer.fe2d import build_model, harmonic_direct, harmonic_modal, materi
 from transducer.tradeoff import plot_tradeoff, richardson, tradeoff
 from transducer.geometry import expand_layers
 from transducer.params import Params
-
-
-def _cpu() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
+from rpud.pipeline import cpu_model
 
 
 def modal_convergence(params, sizes=(5e-3, 2.5e-3, 1.25e-3, 0.625e-3)):
@@ -71,7 +61,7 @@ def main(argv=None):
     ap.add_argument("--plot", action="store_true", help="also run the tradeoff sweep and "
                     "save docs/img/transducer_tradeoff.png")
     args = ap.parse_args(argv)
-    print(f"nproc {os.cpu_count()}, CPU {_cpu()}")
+    print(f"nproc {os.cpu_count()}, CPU {cpu_model()}")
     params = Params(fidelity="fe2d")
     rows, f_ref, rate = modal_convergence(params)
     print("\n[1] reference stack, modal analysis (P2, grading 0.25): mesh+assembly+SC+OC eigen")

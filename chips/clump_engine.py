@@ -105,7 +105,9 @@ class ClumpSimulation(Simulation):
         RG.gather_wrench(self.com, self.quat, self._own, self._off, self.f, self.t,
                          self.bforce, self.btorque)
 
-    def _spheres(self):
+    def sync_spheres(self):
+        """The spheres follow the bodies: their positions, velocities and spins from the body
+        state (after every body drift, and after a body state was set by hand)."""
         RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
         RG.sphere_positions(self.com, self.quat, self._own, self._off, self.x)
         RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,
@@ -126,7 +128,7 @@ class ClumpSimulation(Simulation):
         RG.rotate_bodies(self.quat, self.lw, self.binertia, self.dt)
         if keep is not None:
             self.lw[self.frozen] = keep
-        self._spheres()
+        self.sync_spheres()
 
     def _displacement2(self) -> float:
         return ki.max_displacement2(self.x, self.x0)

@@ -77,13 +77,14 @@ def versions() -> dict[str, str]:
             out[mod] = getattr(__import__(mod), "__version__", "?")
         except Exception:  # noqa: BLE001 - provenance must never stop a run
             out[mod] = "not installed"
-    out["cpu"] = _cpu_model()
+    out["cpu"] = cpu_model()
     out["nproc"] = str(os.cpu_count())
     out["numba_threading_layer_requested"] = os.environ.get("NUMBA_THREADING_LAYER", "default")
     return out
 
 
-def _cpu_model() -> str:
+def cpu_model() -> str:
+    """The CPU model name (/proc/cpuinfo), for provenance and the benchmarks' machine line."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
             if line.startswith("model name"):

@@ -298,7 +298,7 @@ def test_watchdog_stop_names_the_fastest_chip(clump_runs):
     R = T.Run.from_checkpoint(st, meta, output_dir=str(base / "kicked"))
     b = int(np.flatnonzero(~R.sim.frozen)[0])
     R.sim.vel[b] = [0.0, 0.0, 2.0]
-    R.sim._spheres()
+    R.sim.sync_spheres()
     R.sim.watchdog = Watchdog(R.sim.watchdog.interval, 2.0, 0.0)   # a strict watchdog
     with pytest.raises(BlowUpError, match=r"fastest chip sphere \d+ \(radius .*\) at "
                        r"[0-9.]+ m/s, .* from the axis, z = .*, gap to the borehole wall .*"):

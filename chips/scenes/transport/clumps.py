@@ -193,7 +193,7 @@ class Clumps(Spheres):
             sim.lw[b] = 0.0
             sim.frozen[b] = True
         if len(bodies):
-            sim._spheres()
+            sim.sync_spheres()
 
     # -- checkpoint, output
     def checkpoint_arrays(self, sim) -> dict:
