@@ -15,8 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rpud.fields import check, param
+from rpud.fields import check
 
+from .params import bond_field
 from .kernels.bonds import B_KN, B_KS, B_RBAR, B_SIGC, B_TAUC, N_BPAR, N_STATE
 
 
@@ -24,16 +25,11 @@ from .kernels.bonds import B_KN, B_KS, B_RBAR, B_SIGC, B_TAUC, N_BPAR, N_STATE
 class BondParams:
     """Parallel-bond properties (DESIGN.md s6); bounds checked by `rpud.fields.check`."""
 
-    normal_stiffness: float = param(1e9, "N/m^3", "normal stiffness per area kn_bar",
-                                    "DESIGN.md s6", gt=0.0, le=1e18)
-    shear_stiffness: float = param(1e9, "N/m^3", "shear stiffness per area ks_bar",
-                                   "DESIGN.md s6", gt=0.0, le=1e18)
-    normal_strength: float = param(1e5, "Pa", "critical normal (tensile) stress sigma_c",
-                                   "DESIGN.md s6", gt=0.0, le=1e10)
-    shear_strength: float = param(1e5, "Pa", "critical shear stress tau_c", "DESIGN.md s6",
-                                  gt=0.0, le=1e10)
-    scale: float = param(0.8, "1", "bonded-disk radius / smaller sphere radius (lambda)",
-                         "DESIGN.md s6", gt=0.0, le=1.0)
+    normal_stiffness: float = bond_field("normal_stiffness")
+    shear_stiffness: float = bond_field("shear_stiffness")
+    normal_strength: float = bond_field("normal_strength")
+    shear_strength: float = bond_field("shear_strength")
+    scale: float = bond_field("scale")
 
     def __post_init__(self):
         check(self)

@@ -209,6 +209,26 @@ class ChipSizes:
             raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
 
 
+#: the parallel-bond properties (Potyondy & Cundall 2004), declared once for
+#: `chips.bonds.BondParams` and the transport section's `bond_*` keys: name -> (default, unit,
+#: doc, bounds)
+BOND_FIELDS = {
+    "normal_stiffness": (1e9, "N/m^3", "normal stiffness per area kn_bar", {"gt": 0.0, "le": 1e18}),
+    "shear_stiffness": (1e9, "N/m^3", "shear stiffness per area ks_bar", {"gt": 0.0, "le": 1e18}),
+    "normal_strength": (1e5, "Pa", "critical normal (tensile) stress sigma_c",
+                        {"gt": 0.0, "le": 1e10}),
+    "shear_strength": (1e5, "Pa", "critical shear stress tau_c", {"gt": 0.0, "le": 1e10}),
+    "scale": (0.8, "1", "bonded-disk radius / smaller sphere radius (lambda)",
+              {"gt": 0.0, "le": 1.0}),
+}
+
+
+def bond_field(name: str, doc_prefix: str = ""):
+    """The config field of one parallel-bond property (`BOND_FIELDS`)."""
+    default, unit, doc, bounds = BOND_FIELDS[name]
+    return param(default, unit, doc_prefix + doc, "DESIGN.md s6", **bounds)
+
+
 @dataclass(frozen=True)
 class Transport(ChipSizes):
     """Config section `chips.transport` (scene `transport`)."""
@@ -224,16 +244,11 @@ class Transport(ChipSizes):
                                     "(chips.bonds) - chips/scenes/transport/fidelity.py")
     clump_shape: str = clump_shape_field()
     clump_spacing: float = clump_spacing_field()
-    bond_normal_stiffness: float = param(1e9, "N/m^3", "bonded chips: normal stiffness per "
-                                         "area", "DESIGN.md s6", gt=0.0, le=1e18)
-    bond_shear_stiffness: float = param(1e9, "N/m^3", "bonded chips: shear stiffness per area",
-                                        "DESIGN.md s6", gt=0.0, le=1e18)
-    bond_normal_strength: float = param(1e5, "Pa", "bonded chips: critical normal stress",
-                                        "DESIGN.md s6", gt=0.0, le=1e10)
-    bond_shear_strength: float = param(1e5, "Pa", "bonded chips: critical shear stress",
-                                       "DESIGN.md s6", gt=0.0, le=1e10)
-    bond_scale: float = param(0.8, "1", "bonded chips: bonded-disk radius / sphere radius",
-                              "DESIGN.md s6", gt=0.0, le=1.0)
+    bond_normal_stiffness: float = bond_field("normal_stiffness", "bonded chips: ")
+    bond_shear_stiffness: float = bond_field("shear_stiffness", "bonded chips: ")
+    bond_normal_strength: float = bond_field("normal_strength", "bonded chips: ")
+    bond_shear_strength: float = bond_field("shear_strength", "bonded chips: ")
+    bond_scale: float = bond_field("scale", "bonded chips: ")
     psd: str = psd_field()
     d_min: float = d_min_field(0.3e-3, "PSD truncation: smallest chip (the measured range "
                                "starts at 0.1 mm; d_min sets dt and the chip count - a charted "
