@@ -163,17 +163,26 @@ def test_ivp_and_event_agree_on_the_first_impacts(short_pair):
 
 @pytest.mark.slow
 def test_ivp_and_event_agree_on_rate_and_energy_statistics():
-    """Sustained percussion (horn below the free mass, gravity -1.63 m/s^2), 0.3 s window: rate
-    and energy per hit agree within 3 % or 3 combined batch-means standard errors (the motion
-    is chaotic, so a finite window has sampling noise)."""
+    """Sustained percussion (horn below the free mass, gravity -1.63 m/s^2): the impact rate
+    and the energy per hit of ivp (2 s window, 106 s wall) and event (10 s window, 2.5 s wall)
+    agree within 3 combined batch-means standard errors (the motion is chaotic, so a finite
+    window has sampling noise; 10 batches of 0.2 s for ivp, 20 of 0.5 s for event).
+
+    How the bound was chosen: the old form, max(3 %, 3 SE) over a 0.3 s window of both, was
+    about 40 % on the rate (measured SE 12 % and 5 %, 2026-12-24) - a bound it could not fail.
+    With the long event reference the measured combined SE is 5.0 % (rate) and 2.1 % (energy
+    per hit), so the bound is ~15 % and ~6 %; measured differences -6.3 % (1.3 SE) and -0.7 %
+    (0.3 SE). No floor: both methods solve the same piecewise-linear system, so no systematic
+    difference is allowed beyond the sampling noise."""
     from impact.tradeoff import stat_err
-    p = Params(drive=Drive(source="prescribed"), gravity=-1.63, t_end=0.35, settle=0.05)
-    r_ev = impact.solve(p)
-    r_iv = impact.solve(dc.replace(p, method="ivp"))
-    se_e, se_i = stat_err(r_ev), stat_err(r_iv)
+    p = Params(drive=Drive(source="prescribed"), gravity=-1.63, settle=0.05)
+    r_ev = impact.solve(dc.replace(p, t_end=10.05))
+    r_iv = impact.solve(dc.replace(p, t_end=2.05, method="ivp"))
+    se_e, se_i = stat_err(r_ev, nb=20), stat_err(r_iv, nb=10)
     for k, key in enumerate(("impact_rate_hz", "energy_per_hit_j")):
         a, b = getattr(r_ev, key), getattr(r_iv, key)
-        tol = max(0.03, 3 * math.hypot(se_e[k], se_i[k]))
+        tol = 3 * math.hypot(se_e[k], se_i[k])
+        assert tol < (0.2 if k == 0 else 0.1), (key, tol)   # the window resolves the statistic
         assert b == pytest.approx(a, rel=tol), key
 
 
