@@ -88,7 +88,7 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-EXTENSION_MODULES = ("rpud.studies.cli", "rpud.report.cli", "rpud.calibrate")
+EXTENSION_MODULES = ("rpud.studies.cli", "rpud.report.cli", "rpud.calibrate", "rpud.peer")
 
 
 def _extensions() -> list:
