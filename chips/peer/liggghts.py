@@ -23,8 +23,8 @@ The scene as LIGGGHTS sees it (chips/scenes/transport.py is the reference):
   the axis, i.e. counter-clockwise about +z for axis +z: rpud's Omega > 0), then `wiggle` with
   amplitude (0, 0, A) and period 1/f (z_tool = A sin(2 pi f t), rpud's sinusoid);
 - the run: ceil(t_end/dt) steps, in chunks of the K_re sample interval round(sample_dt/dt)
-  (rpud's counts); a dump at each sample, then chips whose centre is above the exit height are
-  deleted (rpud parks them at its sample: they have left the flute). Chips that leave the box
+  (rpud's counts); a dump at each sample and at the end, then chips whose centre is above the
+  exit height are deleted (rpud parks them at its sample: they have left the flute). Chips that leave the box
   otherwise are lost (`thermo_modify lost ignore`); the reader counts them as rpud counts a leak.
 
 `read_dumps(folder)` and `peer_series(...)` turn the dumps into t, K_re(t) (rpud's ledger rule,
@@ -203,8 +203,19 @@ delete_atoms region exit compress no
 next k
 jump SELF chunk
 label rest
-if "${nrest} > 0" then "run ${nrest} post no"
+if "${nrest} > 0" then "jump SELF last"
 print "PEER done"
+jump SELF end
+# the last sample at the end of the run (rpud samples there too when nsteps is not a
+# multiple of the sample interval)
+label last
+run ${nrest} post no
+undump dchips
+dump dlast all custom 1 ${dump_dir}/chips_*.dump id type x y z vx vy vz radius mass
+dump_modify dlast sort id format "%d %d %.12g %.12g %.12g %.12g %.12g %.12g %.12g %.12g"
+run 0
+print "PEER done"
+label end
 """
 
 
