@@ -24,8 +24,10 @@ The scene as LIGGGHTS sees it (chips/scenes/transport.py is the reference):
   amplitude (0, 0, A) and period 1/f (z_tool = A sin(2 pi f t), rpud's sinusoid);
 - the run: ceil(t_end/dt) steps, in chunks of the K_re sample interval round(sample_dt/dt)
   (rpud's counts); a dump at each sample and at the end, then chips whose centre is above the
-  exit height are deleted (rpud parks them at its sample: they have left the flute). Chips that leave the box
-  otherwise are lost (`thermo_modify lost ignore`); the reader counts them as rpud counts a leak.
+  exit height are deleted (rpud parks them at its sample: they have left the flute). Chips
+  that leave the box otherwise are lost (`thermo_modify lost ignore`); the reader counts them
+  as rpud counts a leak;
+- the mesh `curvature` is LIGGGHTS' default (`CURVATURE`: a larger one broke the scene).
 
 `read_dumps(folder)` and `peer_series(...)` turn the dumps into t, K_re(t) (rpud's ledger rule,
 chips.metrics.DischargeLedger), the mean height of the chips in the borehole and the tracked
@@ -49,6 +51,14 @@ STL = "auger.stl"
 DUMP_DIR = "dump"
 META = "peer_scene.json"
 ROLLING = {"epsd2": "epsd2", "cdt": "cdt", "off": "off"}
+#: `fix mesh/surface ... curvature` (deg): LIGGGHTS' default. Neighbour triangles closer than
+#: this are "coplanar": one contact among them, history handed on. Raised above the largest
+#: angle inside one analytic patch (12.5 deg at n_theta 48, with curvature_tolerant yes), so
+#: that the helicoid counts as one smooth surface, the fast default scene went wrong at once:
+#: chips at 2.4 m/s after 2 ms (tool 0.094 m/s), mean height +0.34 mm; with the default the
+#: first 3 ms follow rpud from the same packing to 3 um in mean height (1.909/1.986/2.058 mm
+#: vs rpud 1.909/1.988/2.061 mm at 1/2/3 ms), fastest chip 0.18 m/s.
+CURVATURE = 0.256235
 
 
 def _g(v: float) -> str:
@@ -102,7 +112,6 @@ def _pairs(scene: PeerScene, key: str) -> str:
 def scene_variables(scene: PeerScene, mesh: M.PeerMesh, box) -> list[tuple[str, str, str]]:
     """(name, value, comment) of every index variable at the top of the deck."""
     ch, st, ro = scene.materials
-    curv = min(45.0, max(1.0, 1.5 * mesh.max_dihedral_deg))
     return [
         ("t_end", _g(scene.t_end), "simulated time (s)"),
         ("dt", _g(scene.dt), "time step (s), rpud's: dt_fraction x Rayleigh time of the "
@@ -128,9 +137,8 @@ def scene_variables(scene: PeerScene, mesh: M.PeerMesh, box) -> list[tuple[str, 
         ("mu_pairs", f'"{_pairs(scene, "friction")}"', "sliding friction, 3 x 3"),
         ("mur_pairs", f'"{_pairs(scene, "rolling_friction")}"', "rolling friction, 3 x 3"),
         ("rolling", ROLLING[scene.rolling], "rolling friction model"),
-        ("curvature", _g(round(curv, 3)), "mesh: neighbour triangles closer than this angle "
-         "(deg) are one smooth surface (contact history carried over, no double contact); "
-         "1.5 x the largest angle inside one analytic patch of the mesh"),
+        ("curvature", _g(CURVATURE), "mesh: neighbour triangles closer than this angle "
+         "(deg) are one surface (LIGGGHTS' default; see chips/peer/liggghts.py CURVATURE)"),
         ("data_file", DATA, "packed charge"), ("stl_file", STL, "auger mesh"),
         ("dump_dir", DUMP_DIR, "dump folder (must exist)"),
     ]
@@ -170,7 +178,7 @@ pair_coeff * *
 timestep        ${dt}
 
 # ---- walls: the auger (steel, type 2), borehole wall and hole bottom (rock, type 3) -----
-fix auger all mesh/surface file ${stl_file} type 2 curvature ${curvature} curvature_tolerant yes
+fix auger all mesh/surface file ${stl_file} type 2 curvature ${curvature}
 fix wauger all wall/gran model hertz tangential history rolling_friction ${rolling} mesh n_meshes 1 meshes auger
 fix whole all wall/gran model hertz tangential history rolling_friction ${rolling} primitive type 3 zcylinder ${r_hole} 0.0 0.0
 fix wbottom all wall/gran model hertz tangential history rolling_friction ${rolling} primitive type 3 zplane 0.0

@@ -219,3 +219,47 @@ def smallest_angle_deg(points, triangles) -> float:
         cs = np.sum(u * v, 1) / (np.linalg.norm(u, axis=1) * np.linalg.norm(v, axis=1))
         out = min(out, float(np.degrees(np.arccos(np.clip(cs, -1, 1))).min()))
     return out if math.isfinite(out) else 0.0
+
+
+def closest_on_triangles(p, a, b, c):
+    """Closest points of the triangles (a, b, c) (each (M, 3)) to the point p (3,): the
+    Voronoi-region walk of Ericson, Real-Time Collision Detection (2005), s5.1.5."""
+    ab, ac, ap = b - a, c - a, p - a
+    d1, d2 = np.sum(ab * ap, 1), np.sum(ac * ap, 1)
+    bp = p - b
+    d3, d4 = np.sum(ab * bp, 1), np.sum(ac * bp, 1)
+    cp = p - c
+    d5, d6 = np.sum(ab * cp, 1), np.sum(ac * cp, 1)
+    va, vb, vc = d3 * d6 - d5 * d4, d5 * d2 - d1 * d6, d1 * d4 - d3 * d2
+    denom = va + vb + vc
+    with np.errstate(invalid="ignore", divide="ignore"):
+        v = vb / denom
+        w = vc / denom
+        out = a + ab * v[:, None] + ac * w[:, None]           # interior
+        t_ab = d1 / (d1 - d3)
+        t_ac = d2 / (d2 - d6)
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+    cases = [
+        ((va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0), b + (c - b) * t_bc[:, None]),
+        ((vb <= 0) & (d2 >= 0) & (d6 <= 0), a + ac * t_ac[:, None]),
+        ((vc <= 0) & (d1 >= 0) & (d3 <= 0), a + ab * t_ab[:, None]),
+        ((d6 >= 0) & (d5 <= d6), c), ((d3 >= 0) & (d4 <= d3), b), ((d1 <= 0) & (d2 <= 0), a)]
+    for sel, q in cases:                 # the vertex regions last: they win
+        out = np.where(sel[:, None], q, out)
+    return out
+
+
+def overlaps(x, r, points, triangles, near: float) -> np.ndarray:
+    """Overlap r - distance of each sphere (x (n, 3), r (n,)) with the mesh (<= 0: no
+    contact); triangles farther than `near` from a centre (by their vertices' bounding
+    spheres) are skipped."""
+    a, b, c = (points[triangles[:, i]] for i in range(3))
+    cen = (a + b + c) / 3.0
+    rad = np.sqrt(np.max([np.sum((v - cen) ** 2, 1) for v in (a, b, c)], axis=0))
+    out = np.full(len(r), -np.inf)
+    for i in range(len(r)):
+        sel = np.linalg.norm(cen - x[i], axis=1) - rad < r[i] + near
+        if np.any(sel):
+            q = closest_on_triangles(x[i], a[sel], b[sel], c[sel])
+            out[i] = r[i] - float(np.linalg.norm(q - x[i], axis=1).min())
+    return out

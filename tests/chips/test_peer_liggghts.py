@@ -276,15 +276,14 @@ def default_export(tmp_path_factory):
 @pytest.mark.skipif(not HAVE_LIGGGHTS, reason="LIGGGHTS (Debian package liggghts) not installed")
 def test_default_scene_runs_and_reads_back(default_export):
     scene, folder = default_export
-    n = 330
-    over = {"t_end": repr(n * scene.dt), "sample_dt": repr(100 * scene.dt)}
+    n = 880
+    over = {"t_end": repr(n * scene.dt), "sample_dt": repr(430 * scene.dt)}
     info = R.run_liggghts(folder, 1, over)
     assert info["steps"] in (n, n + 1)      # ceil(t_end / dt) of a rounded product
     series = read_back(folder, over)
-    # samples every 100 steps and at the end (as rpud's sampler)
-    assert np.allclose(series["t"], np.r_[np.arange(4) * 100, info["steps"]] * scene.dt,
-                       rtol=1e-12)
-    assert list(series["n_in"]) == [scene.n] * 5
+    # samples every 430 steps and at the end (as rpud's sampler)
+    assert np.allclose(series["t"], np.r_[0, 430, 860, info["steps"]] * scene.dt, rtol=1e-12)
+    assert list(series["n_in"]) == [scene.n] * 4
     # the t = 0 dump is the exported packing (dump format %.12g: 1e-12 relative)
     step, d = L.read_dump(folder / L.DUMP_DIR / "chips_0.dump")
     assert step == 0
@@ -292,13 +291,20 @@ def test_default_scene_runs_and_reads_back(default_export):
     assert np.abs(x - scene.x).max() < 1e-14
     assert np.allclose(d["mass"], scene.mass, rtol=1e-11)
     assert series["mean_z"][0] == pytest.approx(scene.x[:, 2].mean(), rel=1e-12)
-    # 330 steps = 0.77 ms: the tool rises by A sin(2 pi f t) = 72 um and its flight faces lift
-    # the chips resting on them (most of the bed; lunar gravity pulls the others down by only
-    # g t^2 / 2 = 0.4 um): the mean height rises by a good part of the lift, never more
-    # (measured at 300 steps: 0.63 of it, rpud 0.76 from the same packing)
+    # 2 ms: the tool rises by A sin(2 pi f t) = 0.18 mm and its flight faces lift the chips
+    # resting on them (most of the bed; lunar gravity pulls the others down by only
+    # g t^2 / 2 = 3 um): the mean height rises by a good part of the lift, never more
+    # (measured: 0.15 mm in LIGGGHTS and rpud alike from the same packing)
     lift = scene.amplitude_m * math.sin(2 * math.pi * scene.frequency_hz * series["t"][-1])
     rise = series["mean_z"][-1] - series["mean_z"][0]
     assert 0.25 * lift < rise < lift
+    # nothing flies: the fastest chip stays near the tool's peak speed A 2 pi f = 0.094 m/s
+    # (measured 0.18 m/s; 2.4 m/s with the helicoid merged into one surface by a mesh
+    # curvature of 18.7 deg - chips/peer/liggghts.py CURVATURE)
+    _, d = L.read_dump(sorted((folder / L.DUMP_DIR).glob("chips_*.dump"),
+                              key=lambda f: int(f.stem.split("_")[1]))[-1])
+    v = np.sqrt(d["vx"] ** 2 + d["vy"] ** 2 + d["vz"] ** 2)
+    assert v.max() < 3 * scene.amplitude_m * 2 * math.pi * scene.frequency_hz
 
 
 @pytest.mark.skipif(not HAVE_LIGGGHTS, reason="LIGGGHTS (Debian package liggghts) not installed")
