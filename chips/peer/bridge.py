@@ -112,3 +112,12 @@ def patch_distance(points, feature: int, geom) -> np.ndarray:
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     return np.array([closest_on_feature(float(a), float(b), float(c), g, int(feature))[0]
                      for a, b, c in p])
+
+
+def analytic_overlaps(x, r, geom) -> np.ndarray:
+    """Overlap r - distance of each sphere with the analytic auger in its t = 0 pose
+    (chips.auger.auger_distance; <= 0: no contact)."""
+    from chips.auger import auger_distance, pack_auger
+    g = pack_auger(geom)
+    return np.array([float(ri) - auger_distance(float(a), float(b), float(c), g)[0]
+                     for (a, b, c), ri in zip(np.asarray(x, float), np.asarray(r, float))])

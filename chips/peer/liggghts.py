@@ -227,7 +227,7 @@ label end
 """
 
 
-def deck_text(scene: PeerScene, mesh: M.PeerMesh, box) -> str:
+def deck_text(scene: PeerScene, mesh: M.PeerMesh, box, contact=None) -> str:
     g = scene.auger
     head = [
         "# rpud transport scene for LIGGGHTS-PUBLIC 3.8 (written by `rpud export liggghts`;",
@@ -249,6 +249,9 @@ def deck_text(scene: PeerScene, mesh: M.PeerMesh, box) -> str:
         "watertight: the flight's inner edge ends on the shaft, the shaft is open at its top.",
         "# Materials: type 1 chip, 2 auger steel, 3 borehole rock; E = 2 G (1 + nu).",
     ]
+    for k, ov in (contact or {}).items():
+        head.append(f"# Initial state on the {k} auger: {int((ov > 0).sum())} chips touch it, "
+                    f"deepest overlap {max(float(ov.max()), 0.0):.3g} m")
     head += [f"# note: {n}" for n in scene.notes]
     head.append("")
     width = 12
@@ -268,18 +271,24 @@ def export(scene: PeerScene, folder, fraction: float = 0.05) -> dict:
         old.unlink()
     mesh = M.peer_mesh(scene.auger, float(scene.radius.min()), M.shaft_above(scene), fraction)
     box = _box(scene, float(mesh.points[:, 2].max()))
+    d_max = 2.0 * float(scene.radius.max())
+    contact = {"analytic": M.bridge.analytic_overlaps(scene.x, scene.radius, scene.auger),
+               "mesh": M.overlaps(scene.x, scene.radius, mesh.points, mesh.triangles, d_max)}
     lo, hi = np.array([b[0] for b in box]), np.array([b[1] for b in box])
     if np.any(scene.x - scene.radius[:, None] < lo) or np.any(scene.x + scene.radius[:, None]
                                                              > hi):
         raise ValueError("export: a chip lies outside the simulation box")
     paths = {"deck": folder / DECK, "data": write_data(folder / DATA, scene, box),
              "stl": M.write_stl(folder / STL, mesh.points, mesh.triangles)}
-    paths["deck"].write_text(deck_text(scene, mesh, box))
+    paths["deck"].write_text(deck_text(scene, mesh, box, contact))
     meta = {"n_chips": scene.n, "tracked": scene.tracked.tolist(), "dt": scene.dt,
             "z_d": scene.z_d, "z_exit": scene.z_exit, "r_hole": scene.r_hole,
             "mesh": {"triangles": int(len(mesh.triangles)), "n_theta": mesh.n_theta,
                      "n_r": mesh.n_r, "deviation_m": mesh.deviation, "bound_m": mesh.bound,
                      "max_dihedral_deg": mesh.max_dihedral_deg},
+            "initial_contacts": {k: {"chips": int((ov > 0).sum()),
+                                     "max_overlap_m": max(float(ov.max()), 0.0)}
+                                 for k, ov in contact.items()},
             "notes": list(scene.notes)}
     (folder / META).write_text(json.dumps(meta, indent=1))
     paths["meta"] = folder / META

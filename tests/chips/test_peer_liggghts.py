@@ -193,6 +193,29 @@ def test_flat_end_is_one_disc():
     assert area == pytest.approx(poly, rel=1e-9)
 
 
+def test_sphere_triangle_overlap_in_every_region():
+    """chips.peer.mesh.overlaps against distances worked by hand for one right triangle
+    (0,0,0)-(1,0,0)-(0,1,0) mm: above the face, beyond an edge, beyond a vertex."""
+    mm = 1e-3
+    p = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], float) * mm
+    t = np.array([[0, 1, 2]])
+    x = np.array([[0.2, 0.2, 0.1],          # over the face: distance 0.1
+                  [0.5, -0.3, 0.4],         # beyond edge y = 0: sqrt(0.3^2 + 0.4^2) = 0.5
+                  [1.3, -0.4, 0.0],         # beyond vertex (1, 0, 0): 0.5
+                  [0.8, 0.8, 0.0]]) * mm    # beyond the hypotenuse: 0.6 / sqrt(2)
+    r = np.full(4, 0.45) * mm
+    ov = M.overlaps(x, r, p, t, 1.0 * mm)
+    want = r - np.array([0.1, 0.5, 0.5, 0.6 / math.sqrt(2)]) * mm
+    assert np.allclose(ov, want, rtol=0, atol=1e-15)
+
+
+def test_deck_states_the_initial_contacts(exported):
+    _, folder, _ = exported
+    text = (folder / L.DECK).read_text()
+    assert "# Initial state on the analytic auger:" in text
+    assert "# Initial state on the mesh auger:" in text
+
+
 # ------------------------------------------------------------------------------ read-back
 def _write_dump(path, step, rows):
     lines = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(rows)),
