@@ -9,7 +9,7 @@ DIR/in.transport, DIR/chips.data, DIR/auger.stl (chips/peer/liggghts.py). The to
 the prescribed chips.tool values (as a stand-alone `rpud chips` run; the coupled impact-stage
 history is not exported yet). `peer` runs the deck in DIR (`liggghts`, or `mpirun -np N
 liggghts` for N > 1), reads the dumps back into K_re(t), the mean chip height and the tracked
-chips, and writes DIR/peer_K_re.csv and DIR/peer_K_re.png.
+chips, and writes DIR/peer_K_re.csv, DIR/peer_K_re.png and DIR/peer_trajectories.csv.
 """
 from __future__ import annotations
 

@@ -23,6 +23,7 @@ LOG = "log.liggghts"
 SCREEN = "liggghts.out"
 CSV = "peer_K_re.csv"
 PNG = "peer_K_re.png"
+TRAJ = "peer_trajectories.csv"
 _LOOP = re.compile(r"Loop time of (\S+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
 
@@ -85,8 +86,9 @@ def run_liggghts(folder, ranks: int = 1, variables: dict | None = None,
 
 
 def write_outputs(folder, series: dict, compare=None) -> list[Path]:
-    """peer_K_re.csv (t, K_re, mean height, chips in the borehole, leaks) and peer_K_re.png
-    (K_re and mean height vs t; with `compare`, an rpud chips_K_re.csv drawn beside)."""
+    """peer_K_re.csv (t, K_re, mean height, chips in the borehole, leaks), peer_K_re.png
+    (K_re and mean height vs t; with `compare`, an rpud chips_K_re.csv drawn beside) and
+    peer_trajectories.csv (t, chip index, x, y, z of the tracked chips; NaN once left)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -96,6 +98,14 @@ def write_outputs(folder, series: dict, compare=None) -> list[Path]:
     csv = folder / CSV
     np.savetxt(csv, np.column_stack([np.asarray(v, float) for v in cols.values()]),
                delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+    traj, tracked = np.asarray(series["traj"], float), np.asarray(series["tracked"])
+    nt, nk = traj.shape[:2]
+    rows = np.column_stack([np.repeat(np.asarray(series["t"], float), nk),
+                            np.tile(tracked, nt), traj.reshape(-1, 3)]) if nk else \
+        np.zeros((0, 5))
+    tpath = folder / TRAJ
+    np.savetxt(tpath, rows, delimiter=",", header="t_s,chip,x_m,y_m,z_m", comments="",
+               fmt="%.10g")
     fig, ax = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
     ax[0].plot(series["t"], series["k_re"], "C1-", label="LIGGGHTS")
     if compare is not None:
@@ -113,4 +123,4 @@ def write_outputs(folder, series: dict, compare=None) -> list[Path]:
     png = folder / PNG
     fig.savefig(png, dpi=110)
     plt.close(fig)
-    return [csv, png]
+    return [csv, png, tpath]

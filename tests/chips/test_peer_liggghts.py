@@ -252,6 +252,11 @@ def test_reader_applies_rpuds_ledger_rule(tmp_path):
     assert out["mean_z"][2] == pytest.approx(3e-3)
     assert out["traj"].shape == (4, 2, 3)
     assert np.isnan(out["traj"][2, 1]).all() and out["traj"][1, 0, 2] == 4e-3
+    paths = R.write_outputs(tmp_path, out)
+    back = np.genfromtxt(paths[0], delimiter=",", names=True)
+    assert np.array_equal(back["K_re"], out["k_re"])      # %.10g of fractions with m = 10
+    tr = np.genfromtxt(paths[2], delimiter=",", names=True)
+    assert tr.size == 4 * 2 and tr["chip"][1] == 3 and tr["z_m"][2] == 4e-3
 
 
 # ------------------------------------------------------------------------------ refusals
