@@ -9,7 +9,10 @@ functions, so a move of the chips modules touches this file alone):
 - `auger_mesh(geom, n_theta, n_r, shaft_above)`: the auger's surface triangles
   (`chips.auger.auger_surface_mesh`) with their surface ids;
 - `patch_distance(points, feature, geom)`: the distance of points from one patch of the
-  analytic auger (`chips.auger.closest_on_feature`).
+  analytic auger (`chips.auger.closest_on_feature`);
+- `analytic_overlaps(x, r, geom)`: the spheres' overlaps with the analytic auger
+  (`chips.auger.auger_distance`);
+- `surface_features`, `tip_surface_id`, `shaft_surface_id`: chips.auger's patch numbering.
 """
 from __future__ import annotations
 
