@@ -14,14 +14,13 @@ Statistics (``stats``) are computed over the window t >= settle:
 from __future__ import annotations
 
 import csv
-import json
 import math
-import os
-import tempfile
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from rpud import npz
 
 from .model import PAIR_NAMES
 
@@ -115,7 +114,7 @@ class Result:
     interval_cv: float
     interval_hist_edges_s: np.ndarray
     interval_hist_counts: np.ndarray
-    energy_per_hit_j: float          # blow energy, see impact.stage.hit_energies
+    energy_per_hit_j: float          # blow energy, see impact.post.hit_energies
     tool_work_per_hit_j: float       # signed mean impulse work on the tool per hit
     impulse_per_hit_n_s: float
     power_w: float
@@ -146,39 +145,12 @@ class Result:
         }
 
     def to_npz(self, path) -> Path:
-        """Write atomically (temp file + os.replace)."""
-        path = Path(path)
-        data = {}
-        for fl in fields(self):
-            v = getattr(self, fl.name)
-            if fl.name == "warnings":
-                data["warnings"] = np.array(json.dumps(list(v)))
-            else:
-                data[fl.name] = np.asarray(v)
-        fd, tmp = tempfile.mkstemp(suffix=".npz", dir=path.parent if str(path.parent) else ".")
-        os.close(fd)
-        try:
-            np.savez(tmp, **data)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
-        return path
+        """Write atomically in the one npz convention of every stage result (``rpud.npz``)."""
+        return npz.save(self, path)
 
     @classmethod
     def from_npz(cls, path) -> "Result":
-        with np.load(path, allow_pickle=False) as z:
-            kw = {}
-            for fl in fields(cls):
-                if fl.name == "warnings":
-                    kw[fl.name] = tuple(json.loads(str(z["warnings"])))
-                else:
-                    a = z[fl.name]
-                    if a.ndim == 0:
-                        a = a.item()
-                    kw[fl.name] = a
-        return cls(**kw)
+        return npz.load(cls, path)
 
     # ---------------------------------------------------------------- figures
     def raster_figure(self):
@@ -203,7 +175,7 @@ class Result:
         e = self.interval_hist_edges_s
         if e.size > 1:
             ax.bar(e[:-1] * 1e3, self.interval_hist_counts, width=np.diff(e) * 1e3, align="edge")
-            if e[0] > 0 and e[-1] > 10 * e[0]:       # log-spaced bins (impact.stage.finish)
+            if e[0] > 0 and e[-1] > 10 * e[0]:       # log-spaced bins (impact.post.finish)
                 ax.set_xscale("log")
         ax.set_xlabel("interval between tool hits (ms)")
         ax.set_ylabel("count")

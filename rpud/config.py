@@ -229,10 +229,15 @@ def build(cls: type, data: dict, path: str = "") -> Any:
     except ConfigError:
         raise
     except (ValueError, TypeError) as exc:
-        msg = str(exc)
-        if path and not msg.startswith(path):
-            msg = f"{path}.{msg}" if _KEY_IN_MSG.match(msg) else f"{path}: {msg}"
-        raise ConfigError(msg) from exc
+        raise ConfigError(in_section(path, str(exc))) from exc
+
+
+def in_section(path: str, msg: str) -> str:
+    """A stage's message about one of its keys ("d_max = ...") with the section path prefixed
+    ("chips.transport.d_max = ..."); a message that names no key gets "path: " in front."""
+    if not path or msg.startswith(path):
+        return msg
+    return f"{path}.{msg}" if _KEY_IN_MSG.match(msg) else f"{path}: {msg}"
 
 
 # --------------------------------------------------------------------------- dotted keys
@@ -396,8 +401,10 @@ def resolve(stage_params: dict[str, type], *, file: str | Path | None = None,
 
 
 # --------------------------------------------------------------------------- reference docs
-def describe(cls: type, path: str = "") -> list[dict]:
-    """Flatten a params dataclass into rows (key, type, default, unit, allowed, doc, source)."""
+def describe(cls: type, path: str = "", defaults: Any = None) -> list[dict]:
+    """Flatten a params dataclass into rows (key, type, default, unit, allowed, doc, source).
+    ``defaults``: the section's default instance when it is nested in another section (the
+    parent's default factory may set other values than the class's own, e.g. chips.steel)."""
     rows = []
     hints = _hints(cls)
     for f in dataclasses.fields(cls):
@@ -406,9 +413,9 @@ def describe(cls: type, path: str = "") -> list[dict]:
         key = f"{path}.{f.name}" if path else f.name
         tp = hints[f.name]
         meta = dict(f.metadata)
-        default = _field_default(f)
+        default = _field_default(f) if defaults is None else getattr(defaults, f.name)
         if _is_dataclass_type(tp):
-            rows.extend(describe(tp, key))
+            rows.extend(describe(tp, key, default if dataclasses.is_dataclass(default) else None))
             continue
         origin = typing.get_origin(tp)
         args = typing.get_args(tp)

@@ -1,6 +1,6 @@
 """Options and raw output of the axisymmetric FE fidelity (``fe2d``).
 
-Owned by the FE work (``transducer/fem.py``); ``transducer/params.py`` embeds
+Owned by the FE work (``transducer/fe2d/``); ``transducer/params.py`` embeds
 :class:`FEOptions` in the stage parameters and ``transducer.solve`` turns an
 :class:`FE2DOutput` into the stage ``Result`` (same BVD-fit code path as tm1d).
 """
@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from rpud.fields import check
 
 
 @dataclass(frozen=True)
@@ -36,25 +38,12 @@ class FEOptions:
                "at the top of the sweep"})
 
     def __post_init__(self):
-        from dataclasses import fields
-        for f in fields(self):
-            v, md = getattr(self, f.name), f.metadata
-            if "choices" in md and v not in md["choices"]:
-                raise ValueError(f"{f.name} = {v!r}: unknown value; allowed: "
-                                 f"{', '.join(md['choices'])}")
-            if isinstance(v, (int, float)) and not isinstance(v, bool):
-                ok = (v == v and ("gt" not in md or v > md["gt"])
-                      and ("ge" not in md or v >= md["ge"])
-                      and ("le" not in md or v <= md["le"]))
-                if not ok:
-                    lo = f"> {md['gt']}" if "gt" in md else f">= {md.get('ge')}"
-                    raise ValueError(f"{f.name} = {v} {md.get('unit', '')}: out of range; "
-                                     f"allowed: {lo} and <= {md.get('le')}")
+        check(self)
 
 
 @dataclass(frozen=True)
 class FE2DOutput:
-    """What ``transducer.fem.solve_fe2d`` returns (SI units)."""
+    """What ``transducer.fe2d.solve_fe2d`` returns (SI units)."""
 
     f_r_hz: float
     f_a_hz: float

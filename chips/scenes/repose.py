@@ -36,15 +36,23 @@ profile of the highest tops per bin of signed radius, a robust line on each flan
 height band, the mean of both sides with its uncertainty (docs/chips_particles.md s6); heights
 from the plate, or from the mean top of the glued layer. Measured angles and why they stay
 below 41.5 deg: docs/chips_transport.md s5.
+
+Checkpoint/resume of a pour (`pour(checkpoint=...)`): the pour is a state machine of engine runs
+(fill -> lift -> collapse -> done) whose state and engine are saved between two runs. The
+friction calibration that pours many heaps is the driver above this scene,
+`chips.calibrate_repose`.
 """
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
+
 
 from .. import clump_engine as CE
 from .. import clumps as C
@@ -55,91 +63,13 @@ from ..engine import Simulation, Watchdog
 from ..kernels.walls import CY_COLS, PL_COLS
 from ..materials import Interaction, pair_table
 from ..timestep import check_dt, rayleigh_time, time_step_limits
-from .transport import PSD_KINDS, Sink, _check, _f
+from ..params import DOMAINS, Repose
+from ..sink import Sink
 
-SHAPES = ("spheres", "clumps")
-CLUMP_SHAPES = ("triangle", "line")
-#: symmetry domains: the wedge angle simulated (rad) and how many mirror copies make the heap
-DOMAINS = {"full": (2.0 * math.pi, 1), "half": (math.pi, 2), "quarter": (0.5 * math.pi, 4)}
-
-
-@dataclass(frozen=True)
-class Repose:
-    """Config section `chips.repose` (scene `repose`)."""
-
-    shape: str = field(default="spheres", metadata={
-        "choices": list(SHAPES), "doc": "chip particles: spheres with rolling friction, or "
-        "rigid three-sphere clumps (as chips.transport.fidelity = \"clumps\"; "
-        "chips.clumps, chips.clump_engine)"})
-    clump_shape: str = field(default="triangle", metadata={
-        "choices": list(CLUMP_SHAPES), "doc": "clumps: three spheres on an equilateral "
-        "triangle or a line (as chips.transport.clump_shape)"})
-    clump_spacing: float = _f(1.0, "1", "clumps: centre distance / sphere radius (2 = "
-                              "touching; as chips.transport.clump_spacing)", gt=0.0, le=2.0)
-    n_chips: int = _f(800, "1", "chips drawn for the pour (those that fit in the column; "
-                      "in a half or quarter domain the chips of that part of the heap)",
-                      ge=10, le=10 ** 7)
-    domain: str = field(default="full", metadata={
-        "choices": list(DOMAINS), "doc": "part of the heap simulated: the full heap, or a half "
-        "(the wedge y >= 0) or a quarter (x, y >= 0) between frictionless mirror planes "
-        "through the axis - the heap of 2 or 4 times n_chips at the cost of n_chips "
-        "(docs/chips_transport.md s5.3)"})
-    psd: str = field(default="loguniform_mass", metadata={
-        "choices": PSD_KINDS, "doc": "size distribution (as chips.transport.psd)"})
-    d_min: float = _f(0.4e-3, "m", "smallest chip", gt=0.0, le=0.1)
-    d_max: float = _f(0.6e-3, "m", "largest chip", gt=0.0, le=0.1)
-    tube_radius: float = _f(2.0e-3, "m", "radius of the tube the chips settle in", gt=0.0,
-                            le=1.0)
-    lift_speed: float = _f(0.02, "m/s", "speed at which the tube is lifted (its lower edge "
-                           "rises; 0 = removed at once: the column collapses and spreads, "
-                           "angles 13-17 deg instead of 24 deg at 0.03 m/s)", ge=0.0, le=100.0)
-    pour_height: float = _f(0.0, "m", "height above the plate where the insertion column "
-                            "starts", ge=0.0, le=1.0)
-    column_solid_fraction: float = _f(0.25, "1", "solid fraction the column is drawn at "
-                                      "(sets its height)", gt=0.0, le=0.4)
-    plate_friction: float = _f(0.8, "1", "chip-plate sliding friction (chip_rock's 0.8: a "
-                               "rock plate)", "DESIGN.md s6", ge=0.0, le=10.0)
-    plate_rolling_friction: float = _f(1.0, "1", "chip-plate rolling friction: high, a rough "
-                                       "plate that stops the base chips (with chip_rock's 0.1 "
-                                       "the base chips roll away on the plate and the heap "
-                                       "spreads flat: measured < 2 deg)", ge=0.0, le=10.0)
-    base_cover: float = _f(0.0, "1", "rough base: fraction of the plate area (disk of "
-                           "base_radius) covered by one layer of glued chips (fixed spheres of "
-                           "the PSD, random non-overlapping, resting on the plate; 0 = the "
-                           "smooth plate)", ge=0.0, le=0.5)
-    base_radius: float = _f(0.0, "m", "radius of the glued layer (0 = 3 tube radii)", ge=0.0,
-                            le=1.0)
-    dt_fraction: float = _f(0.1, "1", "time step of the pour as a fraction of the Rayleigh "
-                            "time (at the stage's 0.2 a collapsing column spreads about twice "
-                            "as far: docs/chips_transport.md)", gt=0.0, le=1.0)
-    gravity: float = _f(9.81, "m/s^2", "gravity of the test (cohesionless heaps: the angle "
-                        "does not depend on g)", gt=0.0, le=1000.0)
-    v_stop: float = _f(5e-3, "m/s", "the heap has settled when the fastest chip is slower",
-                       gt=0.0, le=10.0)
-    t_max: float = _f(1.0, "s", "longest pour", gt=0.0, le=100.0)
-
-    def __post_init__(self):
-        _check(self)
-        if not self.d_max >= self.d_min:
-            raise ValueError(f"d_max = {self.d_max} m: allowed: >= d_min = {self.d_min} m")
-        if self.domain != "full" and self.base_cover > 0:
-            raise ValueError(f"base_cover = {self.base_cover} with domain = {self.domain!r}: "
-                             "allowed: base_cover = 0 (the glued layer is not built for a "
-                             "symmetry domain) or domain = \"full\"")
-        if not self.tube_radius > self.d_max:
-            raise ValueError(f"tube_radius = {self.tube_radius} m: allowed: > d_max = "
-                             f"{self.d_max} m")
 
 
 def _diameters(sec, n, rng):
-    if sec.psd == "mono":
-        return np.full(n, sec.d_max)
-    if sec.psd == "lognormal_mass":
-        psd = P.LogNormalPSD(basis="mass", d_min=sec.d_min, d_max=sec.d_max)
-    else:
-        psd = P.TabulatedPSD(sizes=(sec.d_min, sec.d_max), passing=(0.0, 1.0), basis="mass",
-                             d_min=sec.d_min, d_max=sec.d_max)
-    return P.sample_diameters(psd, n, rng)
+    return P.chip_diameters(sec, n, rng)
 
 
 class _Chips:
@@ -236,11 +166,35 @@ def _base(sec, rng, max_tries: int = 60):
     return xb, rad[:m].copy()
 
 
-def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolerance=None):
-    """An engine for the chips (and the glued base: fixed spheres after the chips in the input
-    order; spheres: held by a `transport.Sink` hook, clumps: frozen one-sphere bodies);
-    `state` = None (the inserted chips) or the positions (spheres: x; clumps: (com, quat)) the
-    new engine starts from, at rest."""
+def _hooks(ch: _Chips) -> list:
+    """The engine hooks of a pour: spheres on a glued base hold the base by a parking
+    `transport.Sink` (the base spheres come after the chips in the input order)."""
+    if ch.shape != "spheres" or not ch.nb_base:
+        return []
+    sink = Sink(ch.r.size + ch.nb_base)
+    sink.parked[ch.r.size:] = True
+    return [sink]
+
+
+def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolerance=None, *,
+                saved=None):
+    """The engine of a pour (every engine of the scene is built here): the chips and the glued
+    base (fixed spheres after the chips in the input order; spheres: held by the `_hooks`
+    sink, clumps: frozen one-sphere bodies). `state` = None (the inserted chips) or the
+    positions (spheres: x; clumps: (com, quat)) the new engine starts from, at rest.
+    `saved` = (engine state, rigid-body arrays) of a checkpoint (`_save`): the engine rebuilt
+    from it instead (state, tab, cylinders, overlap_tolerance unused)."""
+    if saved is not None:
+        from .. import checkpoint as CK
+        sst, arrays = saved
+        hooks = _hooks(ch)
+        cls = Simulation if ch.shape == "spheres" else CE.ClumpSimulation
+        sim = CK.restore_simulation(cls, sst, mats, threads=kw["threads"], sinks=hooks,
+                                    arrays=arrays)
+        for h in hooks:
+            h.rebuild(sim, None)
+        sim.watchdog = kw["watchdog"]
+        return sim
     kw = dict(kw)
     if overlap_tolerance is not None:
         kw["overlap_tolerance"] = overlap_tolerance
@@ -249,14 +203,10 @@ def _simulation(ch: _Chips, state, mats, tab, kw, cylinders=None, overlap_tolera
     if ch.shape == "spheres":
         x = ch.x if state is None else state[:ch.r.size]
         n = ch.r.size
-        hooks = []
-        if nbb:
-            sink = Sink(n + nbb)
-            sink.parked[n:] = True
-            hooks = [sink]
+        hooks = _hooks(ch)
         return Simulation(np.vstack([x, ch.xb]), np.concatenate([ch.r, ch.rb]),
                           np.zeros(n + nbb, int), mats, tab, cylinders=cylinders,
-                          augers=hooks, **kw)
+                          sinks=hooks, **kw)
     com, quat = (ch.x, ch.quat) if state is None else (state[0][:ch.mass.size],
                                                        state[1][:ch.mass.size])
     nb = ch.mass.size
@@ -488,19 +438,6 @@ def pour(params, sec: Repose, chip_chip: Interaction | None = None, progress=Non
 
 # --- checkpoint / resume of a pour ----------------------------------------------------------
 
-#: the rigid-body arrays of a ClumpSimulation beyond the engine's own state
-_CLUMP_STATE = ("com", "quat", "bmass", "binv", "binertia", "vel", "lw", "frozen", "owner_id",
-                "offsets_id", "omega", "bforce", "btorque", "_own", "_off")
-
-
-class _ResumedClumps(CE.ClumpSimulation):
-    """A ClumpSimulation from a checkpoint: the engine's list check expects the pairs inside a
-    clump, which a clump list leaves out; the list restored is the one saved."""
-
-    def _verify_list(self):
-        pass
-
-
 def _pour_key(params, sec, cc) -> str:
     return run_key(params, sec) + f":{float(cc.friction)!r}:{float(cc.rolling_friction)!r}:" \
         f"{float(cc.restitution)!r}"
@@ -508,9 +445,7 @@ def _pour_key(params, sec, cc) -> str:
 
 def _save(path, key, ch, sim, st):
     from .. import checkpoint as CK
-    arrays = {}
-    if ch.shape == "clumps":
-        arrays = {"clump" + k: getattr(sim, k) for k in _CLUMP_STATE}
+    arrays = CK.clump_arrays(sim) if ch.shape == "clumps" else {}
     CK.save(path, sim.state(), {"scene": "repose", "pour_key": key, "pour": st,
                                 "arrays": arrays})
 
@@ -521,34 +456,16 @@ def _restore(path, key, ch, mats, kw):
     sst, meta = CK.load(path)
     if meta.get("scene") != "repose" or meta.get("pour_key") != key:
         return None
-    st = meta["pour"]
-    if ch.shape == "spheres":
-        hooks = []
-        if ch.nb_base:
-            sink = Sink(ch.r.size + ch.nb_base)
-            sink.parked[ch.r.size:] = True
-            hooks = [sink]
-        sim = Simulation.from_state(sst, mats, threads=kw["threads"], augers=hooks)
-        for h in hooks:
-            h.rebuild(sim, None)
-    else:
-        sim = _ResumedClumps.from_state(sst, mats, threads=kw["threads"])
-        for k in _CLUMP_STATE:
-            a = meta["arrays"]["clump" + k]
-            setattr(sim, k, np.ascontiguousarray(a, dtype=np.bool_ if k == "frozen"
-                                                 else a.dtype))
-        sim.nb = int(sim.com.shape[0])
-    sim.watchdog = kw["watchdog"]
-    return sim, st
+    sim = _simulation(ch, None, mats, None, kw, saved=(sst, meta["arrays"]))
+    return sim, meta["pour"]
 
 
 def run_key(params, sec: Repose) -> str:
     """Identity of a pour apart from the searched chip-chip frictions: a hash of everything
     else that decides it (the chips config section without the output/thread settings, and
-    the repose section). An evaluation log entry is reused only under the same key."""
-    import hashlib
-    import json
-    from dataclasses import asdict
+    the repose section). A pour's checkpoint (`_pour_key`, with the frictions) and an entry of
+    the calibration's evaluation log (`chips.calibrate_repose`) are reused only under the same
+    key."""
     p = asdict(params)
     for k in ("output_dir", "threads", "checkpoint_interval", "frame_interval",
               "series_interval", "scene"):
@@ -557,172 +474,3 @@ def run_key(params, sec: Repose) -> str:
     p["chip_chip"].pop("rolling_friction", None)
     p["repose_section"] = asdict(sec)
     return hashlib.sha256(json.dumps(p, sort_keys=True, default=str).encode()).hexdigest()[:16]
-
-
-def _log_entry(key, sec, mu_s, mu_r, seed, out) -> dict:
-    fit = out["fit"]
-    return {"run_key": key, "static_friction": float(mu_s), "rolling_friction": float(mu_r),
-            "seed": int(seed), "angle_deg": fit.angle_deg, "sigma_deg": fit.sigma_deg,
-            "left_deg": fit.left_deg, "right_deg": fit.right_deg,
-            "wall_s": out["summary"]["wall_s"], "shape": sec.shape}
-
-
-def _parallel_pour(job):
-    """One pour in a worker process of `calibrate(jobs > 1)`; returns its log entry. Progress
-    goes to stderr, tagged with the pour's frictions and seed."""
-    import sys
-    params, sec, cc, key, checkpoint, interval, verbose = job
-    tag = f"mu_s={cc.friction:.4g} mu_r={cc.rolling_friction:.4g} seed {params.seed}"
-    last = [-1.0]
-
-    def prog(frac, msg):
-        if verbose and frac - last[0] >= 0.01:
-            last[0] = frac
-            print(f"  [{frac * 100:5.1f} %] pour ({tag}): {msg}", file=sys.stderr, flush=True)
-
-    out = pour(params, sec, cc, progress=prog, checkpoint=checkpoint,
-               checkpoint_interval=interval)
-    return _log_entry(key, sec, cc.friction, cc.rolling_friction, params.seed, out)
-
-
-def evaluation_stats(angles, sigmas) -> tuple[float, float]:
-    """Angle and uncertainty of one calibration evaluation made of K pours (packings): the mean
-    angle, and sqrt(sum sigma_i^2 / K^2 + s^2 / K) - the fit errors of the mean plus the
-    standard error of the heap-to-heap scatter (s: sample standard deviation of the K angles;
-    K = 1: the pour's own fit)."""
-    a = np.asarray(angles, float)
-    sg = np.asarray(sigmas, float)
-    k = a.size
-    if k == 1:
-        return float(a[0]), float(sg[0])
-    return float(a.mean()), float(math.sqrt(np.sum(sg ** 2) / k ** 2 + a.var(ddof=1) / k))
-
-
-def calibrate(params, sec: Repose, target_deg: float = 41.5, *, method: str = "rolling",
-              max_iter: int = 8, tol_deg: float = 0.5, bounds=None, progress=None,
-              log_path=None, checkpoint=None, checkpoint_interval: int = 20000,
-              jobs: int = 1, seeds: int = 1, executor=None):
-    """`chips.repose.calibrate` on DEM pours: response(mu_s, mu_r) pours a heap with those
-    chip-chip frictions (the same packing seeds every time, so the search sees the friction
-    and not the packing) and returns its angle and uncertainty.
-
-    seeds K > 1: an evaluation is K pours with the packing seeds chips.seed, +1, ..., +K-1, its
-    angle their mean, its uncertainty `evaluation_stats` (the heap-to-heap scatter counted: it
-    is larger than one fit's error, docs/chips_transport.md s5).
-
-    Resume: with `log_path` every finished pour is appended to that JSON-lines file (run key,
-    mu_s, mu_r, seed, angle, sigma, wall time); a later call with the same file and the same
-    run key (`run_key`: every other setting equal) takes finished pours from it instead of
-    pouring again. The pours are deterministic for a seed and the search is a deterministic
-    function of its evaluations, so an interrupted calibration continues where it stopped and
-    ends with the same result. With `checkpoint` (a .npz path) each pour also checkpoints
-    itself every `checkpoint_interval` steps (`pour`), so the pour that was interrupted
-    continues from its last checkpoint too.
-
-    jobs > 1: the pours known to be needed are poured at the same time in `jobs` processes:
-    first the 2K pours of both bracket ends (`chips.repose.bracket_ends`; the 1-D methods pour
-    both ends first whatever they give), then the K pours of each evaluation. Each of these
-    pours checkpoints into its own file CHECKPOINT.<hash of its frictions and seed>.npz (a
-    resumed search that pours it alone continues from that file). The search itself is
-    unchanged, and so is its result. `executor`: a concurrent.futures executor to use instead
-    (default: processes, spawned)."""
-    import hashlib
-    import json
-    from pathlib import Path
-    for name, val in (("jobs", jobs), ("seeds", seeds)):
-        if not (isinstance(val, (int, np.integer)) and val >= 1):
-            raise ValueError(f"{name} = {val!r}: allowed: integer >= 1")
-    cc = params.chip_chip
-    key = run_key(params, sec)
-    seed_list = [int(params.seed) + i for i in range(seeds)]
-
-    def pk(mu_s, mu_r, seed):
-        return repr(float(mu_s)), repr(float(mu_r)), int(seed)
-
-    done = {}
-    if log_path is not None:
-        log_path = Path(log_path)
-        if log_path.exists():
-            for line in log_path.read_text().splitlines():
-                if not line.strip():
-                    continue
-                e = json.loads(line)
-                if e.get("run_key") == key:
-                    done[pk(e["static_friction"], e["rolling_friction"],
-                            e.get("seed", params.seed))] = e
-    from_log = set(done)
-    used_log = set()
-    n_poured = [0]
-
-    def record(p, e):
-        if log_path is not None:
-            log_path.parent.mkdir(parents=True, exist_ok=True)
-            with open(log_path, "a") as fh:
-                fh.write(json.dumps(e) + "\n")
-        done[p] = e
-        n_poured[0] += 1
-
-    def own_checkpoint(p):
-        if checkpoint is None:
-            return None
-        h = hashlib.sha1(repr(p).encode()).hexdigest()[:10]
-        return Path(checkpoint).with_suffix(f".{h}.npz")
-
-    def pour_all(points):
-        """Pour the missing ones of `points` ((mu_s, mu_r, seed) each)."""
-        todo = [pk(*p) for p in points if pk(*p) not in done]
-        if jobs > 1 and len(todo) > 1:
-            import multiprocessing
-            from concurrent.futures import ProcessPoolExecutor
-            if progress is not None:
-                progress(min(1.0, n_poured[0] / (max_iter * seeds)),
-                         f"{len(todo)} pours in {min(jobs, len(todo))} processes: "
-                         + ", ".join(f"(mu_s={float(a):.4g} mu_r={float(b):.4g} seed {s})"
-                                     for a, b, s in todo))
-            work = [(replace(params, seed=s), sec,
-                     replace(cc, friction=float(a), rolling_friction=float(b)), key,
-                     own_checkpoint((a, b, s)), checkpoint_interval, progress is not None)
-                    for a, b, s in todo]
-            ex = executor or ProcessPoolExecutor(
-                max_workers=min(jobs, len(todo)), mp_context=multiprocessing.get_context("spawn"))
-            try:
-                for p, e in zip(todo, ex.map(_parallel_pour, work)):
-                    record(p, e)
-            finally:
-                if executor is None:
-                    ex.shutdown()
-            return
-        for a, b, s in todo:
-            i = n_poured[0]
-
-            def pour_progress(frac, msg, a=a, b=b, s=s, i=i):
-                progress(min(1.0, (i + frac) / (max_iter * seeds)), f"pour {i + 1} "
-                         f"(mu_s={float(a):.4g} mu_r={float(b):.4g} seed {s}): {msg}")
-
-            own = own_checkpoint((a, b, s))
-            out = pour(replace(params, seed=s), sec,
-                       replace(cc, friction=float(a), rolling_friction=float(b)),
-                       progress=pour_progress if progress is not None else None,
-                       checkpoint=own if own is not None and own.exists() else checkpoint,
-                       checkpoint_interval=checkpoint_interval)
-            record((a, b, s), _log_entry(key, sec, a, b, s, out))
-
-    if jobs > 1:
-        pour_all([(a, b, s) for a, b in RP.bracket_ends(method, bounds, cc.friction,
-                                                        cc.rolling_friction)
-                  for s in seed_list])
-
-    def response(mu_s, mu_r):
-        pts = [pk(mu_s, mu_r, s) for s in seed_list]
-        pour_all(pts)
-        used_log.update(p for p in pts if p in from_log)
-        es = [done[p] for p in pts]
-        return evaluation_stats([e["angle_deg"] for e in es], [e["sigma_deg"] for e in es])
-
-    res = RP.calibrate(response, target_deg, method=method, bounds=bounds,
-                       static_friction=cc.friction, rolling_friction=cc.rolling_friction,
-                       max_iter=max_iter, tol_deg=tol_deg, progress=progress)
-    if used_log:
-        res = replace(res, message=f"{res.message} ({len(used_log)} of "
-                      f"{res.n_evals * seeds} pours taken from {log_path})")
-    return res
