@@ -68,7 +68,9 @@ def add_parsers(subparsers) -> None:
     sp.add_argument("--quiet", action="store_true", help="no progress line")
 
 
-def _chips_params(args):
+def chips_params(args):
+    """The resolved chips section (chips.Params) of the CLI arguments (config file, --preset,
+    --set): what `rpud calibrate` and `rpud export liggghts` start from."""
     from .config import resolve
     from .stages import available, params_classes, presets
     stages = available()
@@ -89,7 +91,7 @@ def dispatch(args) -> int | None:
     try:
         if args.checkpoint_steps < 0:
             raise ValueError(f"--checkpoint-steps = {args.checkpoint_steps}: allowed: >= 0")
-        params = _chips_params(args)
+        params = chips_params(args)
         from chips import calibrate_repose as CR
         from chips import repose as RP
         sec = params.repose

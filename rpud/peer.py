@@ -51,8 +51,8 @@ def _export(args) -> int:
 
     # the chips section resolved as `rpud run` resolves it (defaults -> preset -> file -> --set);
     # the one helper for it lives in rpud.calibrate (to become public in rpud.config)
-    from .calibrate import _chips_params
-    params = _chips_params(args)
+    from .calibrate import chips_params
+    params = chips_params(args)
     if params.scene != "transport":
         raise ValueError(f"chips.scene = {params.scene!r}: only the transport scene is "
                          "exported; allowed: 'transport'")

@@ -2,17 +2,19 @@
 functions, so a move of the chips modules touches this file alone):
 
 - `scene_from_params(params, motion=None)`: a `PeerScene` from a `chips.Params`, built by the
-  transport scene's own code (chips/scenes/transport.py: `build_world` for the geometry, the
-  materials and the pair table, the flute bottom z_b and the exit height; `_Motion` for the
-  rotation sense; `pack` for the packed charge; `time_step` for dt) - the same numbers
+  transport scene's own code (chips.scenes.transport: `build_world` for the geometry, the
+  materials and the pair table, the flute bottom z_b and the exit height; chips.motion's
+  `WorldMotion` for the rotation sense; `Spheres.pack_bed` for the packed charge; `time_step`
+  for dt) - the same numbers
   `chips.solve` would start from;
 - `auger_mesh(geom, n_theta, n_r, shaft_above)`: the auger's surface triangles
   (`chips.auger.auger_surface_mesh`) with their surface ids;
 - `patch_distance(points, feature, geom)`: the distance of points from one patch of the
-  analytic auger (`chips.auger.closest_on_feature`);
+  analytic auger (`chips.kernels.auger.closest_on_feature`);
 - `analytic_overlaps(x, r, geom)`: the spheres' overlaps with the analytic auger
-  (`chips.auger.auger_distance`);
-- `surface_features`, `tip_surface_id`, `shaft_surface_id`: chips.auger's patch numbering.
+  (`chips.kernels.auger.auger_distance`);
+- `surface_features`, `tip_surface_id`, `shaft_surface_id`: chips.kernels.auger's patch
+  numbering.
 """
 from __future__ import annotations
 
@@ -28,23 +30,23 @@ def scene_from_params(params, motion=None) -> PeerScene:
     chips.seed) exactly as the transport run does."""
     import math
 
+    from chips.motion import WorldMotion
     from chips.scenes import transport as T
-    from chips.stage import ToolMotion
     from chips.transport_stage import tool_motion
 
     sec = params.transport
     if sec.fidelity != "spheres":
         raise ValueError(f"chips.transport.fidelity = {sec.fidelity!r}: LIGGGHTS-PUBLIC has no "
                          "model of rigid clumps or bonded chips; allowed: 'spheres'")
-    m, source = tool_motion(params, motion, ToolMotion)
+    m, source = tool_motion(params, motion)
     if m.t_s is not None:
         raise ValueError("chips.tool.source = 'coupled' with motion_shape = 'history': the "
                          "sampled impact-stage tool history is not exported yet; allowed: "
                          "chips.tool.motion_shape = 'sinusoid' or chips.tool.source = "
                          "'prescribed'")
     world = T.build_world(params, sec, params.auger, m)
-    wm = T._Motion(m, world.geom.lifting_sense, sec.t_end)
-    bed = T.pack(params, sec, world, float(wm.z(0.0)), params.gravity)
+    wm = WorldMotion(m, world.geom.lifting_sense, sec.t_end)
+    bed = T.Spheres(params, sec, world).pack_bed(float(wm.z(0.0)), params.gravity)
     chip, steel, rock = (world.materials[k] for k in (T.MAT_CHIP, T.MAT_STEEL, T.MAT_ROCK))
     rho = np.full(bed.r.size, chip.density)
     mass = rho * 4.0 / 3.0 * math.pi * bed.r ** 3
@@ -91,26 +93,27 @@ def auger_mesh(geom, n_theta: int, n_r: int, shaft_above: float):
 
 #: surface ids of the mesh (chips.auger.SURF_*) -> the analytic patch (chips.auger.FEATURE_*)
 def surface_features() -> dict:
-    from chips import auger as A
+    from chips.kernels import auger as A
     return {A.SURF_SHAFT: A.FEATURE_SHAFT, A.SURF_UPPER: A.FEATURE_UPPER,
             A.SURF_LOWER: A.FEATURE_LOWER, A.SURF_RIM: A.FEATURE_RIM, A.SURF_CAP: A.FEATURE_CAPS,
             A.SURF_TIP: A.FEATURE_TIP}
 
 
 def tip_surface_id() -> int:
-    from chips.auger import SURF_TIP
+    from chips.kernels.auger import SURF_TIP
     return SURF_TIP
 
 
 def shaft_surface_id() -> int:
-    from chips.auger import SURF_SHAFT
+    from chips.kernels.auger import SURF_SHAFT
     return SURF_SHAFT
 
 
 def patch_distance(points, feature: int, geom) -> np.ndarray:
     """Unsigned distance (m) of each tool-frame point (k, 3) from the analytic patch `feature`
     of the auger (chips.auger.closest_on_feature: the patch with its edges)."""
-    from chips.auger import closest_on_feature, pack_auger
+    from chips.auger import pack_auger
+    from chips.kernels.auger import closest_on_feature
     g = pack_auger(geom)
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     return np.array([closest_on_feature(float(a), float(b), float(c), g, int(feature))[0]
@@ -120,7 +123,8 @@ def patch_distance(points, feature: int, geom) -> np.ndarray:
 def analytic_overlaps(x, r, geom) -> np.ndarray:
     """Overlap r - distance of each sphere with the analytic auger in its t = 0 pose
     (chips.auger.auger_distance; <= 0: no contact)."""
-    from chips.auger import auger_distance, pack_auger
+    from chips.auger import pack_auger
+    from chips.kernels.auger import auger_distance
     g = pack_auger(geom)
     return np.array([float(ri) - auger_distance(float(a), float(b), float(c), g)[0]
                      for (a, b, c), ri in zip(np.asarray(x, float), np.asarray(r, float))])
