@@ -6,8 +6,11 @@
 `export` resolves the config as `rpud run` does (defaults -> preset -> file -> --set), packs
 the charge with rpud's own code (the initial state rpud's transport run starts from) and writes
 DIR/in.transport, DIR/chips.data, DIR/auger.stl (chips/peer/liggghts.py). The tool motion is
-the prescribed chips.tool values (as a stand-alone `rpud chips` run; the coupled impact-stage
-history is not exported yet). `peer` runs the deck in DIR (`liggghts`, or `mpirun -np N
+the one `rpud chips` would use: with chips.tool.source = 'coupled' the upstream stages are
+solved (transducer, impact, rotary, as the pipeline wires them) and their motion exported - the
+equivalent sinusoid, or with chips.tool.motion_shape = 'history' the sampled impact-stage
+z_tool(t) as a tabulated mesh velocity (chips/peer/axial.py); with 'prescribed' the chips.tool
+values. `peer` runs the deck in DIR (`liggghts`, or `mpirun -np N
 liggghts` for N > 1), reads the dumps back into K_re(t), the mean chip height and the tracked
 chips, and writes DIR/peer_K_re.csv, DIR/peer_K_re.png and DIR/peer_trajectories.csv.
 """
@@ -28,6 +31,9 @@ def add_parsers(subparsers) -> None:
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override one key (repeatable), e.g. --set chips.transport.t_end=1.0")
     p.add_argument("--out", type=Path, required=True, help="folder to write the deck into")
+    p.add_argument("--history-steps", type=int, default=None, metavar="N",
+                   help="sampled tool history: steps per velocity segment (default: the "
+                   "history's sample spacing)")
     p.add_argument("--mesh-fraction", type=float, default=0.05,
                    help="largest distance of the auger mesh from the analytic auger, as a "
                    "fraction of the smallest chip radius (default 0.05)")
@@ -46,19 +52,53 @@ def add_parsers(subparsers) -> None:
                    help="only read back the dumps already in DIR")
 
 
+def coupled_motion(cfg):
+    """The chips stage's upstream motion as the pipeline would pass it (`motion` keyword of
+    chips.solve), or None when chips.tool.source is not 'coupled': the stages chips couples to
+    are solved in pipeline order through their registered adapters (rpud.stages)."""
+    from .stages import available
+    stages = available()
+    chips_stage = stages["chips"]
+    if not chips_stage.needs(cfg.sections["chips"]):
+        return None
+    done: dict = {}
+
+    def solve(name):
+        if name in done:
+            return done[name]
+        st = stages[name]
+        par = cfg.sections[name]
+        up = {u: solve(u) for u in st.needs(par)}
+        kw = st.adapter(par, up) if up else {}
+        print(f"[{name}] solving (chips.tool.source = 'coupled') ...", file=sys.stderr,
+              flush=True)
+        done[name] = st.module.solve(par, **kw)
+        return done[name]
+
+    up = {u: solve(u) for u in chips_stage.needs(cfg.sections["chips"])}
+    return chips_stage.adapter(cfg.sections["chips"], up).get("motion")
+
+
 def _export(args) -> int:
     from chips.peer import export_liggghts, scene_from_params
 
-    # the chips section resolved as `rpud run` resolves it (defaults -> preset -> file -> --set);
-    # the one helper for it lives in rpud.calibrate (to become public in rpud.config)
-    from .calibrate import chips_params
-    params = chips_params(args)
+    # the config resolved as `rpud run` resolves it (defaults -> preset -> file -> --set)
+    from .config import resolve
+    from .stages import available, params_classes, presets
+    stages = available()
+    if "chips" not in stages:
+        raise ValueError("the chips stage is not built")
+    cfg = resolve(params_classes(stages), file=args.config, preset=args.preset, sets=args.sets,
+                  stage_presets=presets(stages))
+    params = cfg.sections["chips"]
     if params.scene != "transport":
         raise ValueError(f"chips.scene = {params.scene!r}: only the transport scene is "
                          "exported; allowed: 'transport'")
+    motion = coupled_motion(cfg)
     print("packing the charge (rpud's transport packing) ...", file=sys.stderr, flush=True)
-    scene = scene_from_params(params)
-    out = export_liggghts(scene, args.out, fraction=args.mesh_fraction)
+    scene = scene_from_params(params, motion)
+    out = export_liggghts(scene, args.out, fraction=args.mesh_fraction,
+                          seg_steps=args.history_steps)
     m = out["mesh"]
     for note in scene.notes:
         print(f"note: {note}")

@@ -4,7 +4,7 @@ functions, so a move of the chips modules touches this file alone):
 - `scene_from_params(params, motion=None)`: a `PeerScene` from a `chips.Params`, built by the
   transport scene's own code (chips.scenes.transport: `build_world` for the geometry, the
   materials and the pair table, the flute bottom z_b and the exit height; chips.motion's
-  `WorldMotion` for the rotation sense; `Spheres.pack_bed` for the packed charge; `time_step`
+  `WorldMotion` for the rotation sense and the sampled history as the run repeats it; `Spheres.pack_bed` for the packed charge; `time_step`
   for dt) - the same numbers
   `chips.solve` would start from;
 - `auger_mesh(geom, n_theta, n_r, shaft_above)`: the auger's surface triangles
@@ -38,15 +38,15 @@ def scene_from_params(params, motion=None) -> PeerScene:
     if sec.fidelity != "spheres":
         raise ValueError(f"chips.transport.fidelity = {sec.fidelity!r}: LIGGGHTS-PUBLIC has no "
                          "model of rigid clumps or bonded chips; allowed: 'spheres'")
+    import dataclasses
+
     m, source = tool_motion(params, motion)
-    if m.t_s is not None:
-        raise ValueError("chips.tool.source = 'coupled' with motion_shape = 'history': the "
-                         "sampled impact-stage tool history is not exported yet; allowed: "
-                         "chips.tool.motion_shape = 'sinusoid' or chips.tool.source = "
-                         "'prescribed'")
     world = T.build_world(params, sec, params.auger, m)
     wm = WorldMotion(m, world.geom.lifting_sense, sec.t_end)
-    bed = T.Spheres(params, sec, world).pack_bed(float(wm.z(0.0)), params.gravity)
+    z0 = float(wm.z(0.0))
+    # the auger at its t = 0 pose: rpud's wall sits at z_bottom + z_tool(t) (0 for the sinusoid)
+    geom0 = dataclasses.replace(world.geom, z_bottom=world.geom.z_bottom + z0)
+    bed = T.Spheres(params, sec, world).pack_bed(z0, params.gravity)
     chip, steel, rock = (world.materials[k] for k in (T.MAT_CHIP, T.MAT_STEEL, T.MAT_ROCK))
     rho = np.full(bed.r.size, chip.density)
     mass = rho * 4.0 / 3.0 * math.pi * bed.r ** 3
@@ -74,13 +74,14 @@ def scene_from_params(params, motion=None) -> PeerScene:
         x=bed.x, radius=bed.r, density=rho, chip=mat(chip), steel=mat(steel), rock=mat(rock),
         chip_chip=pair(params.chip_chip), chip_steel=pair(params.chip_steel),
         chip_rock=pair(params.chip_rock), gravity=float(params.gravity), dt=float(dt),
-        skin=float(params.skin), r_hole=float(world.r_hole), auger=world.geom,
+        skin=float(params.skin), r_hole=float(world.r_hole), auger=geom0,
         omega_rad_s=float(wm.omega_rad_s), amplitude_m=float(m.amplitude_m),
         frequency_hz=float(m.frequency_hz), t_end=float(sec.t_end),
         sample_dt=float(sec.sample_dt), z_exit=float(world.z_exit),
         z_d=float(sec.z_d if sec.z_d > 0 else sec.h_bed), z_top=float(world.z_top),
         tracked=tracked, rolling=params.contact.rolling, normal=params.contact.normal,
-        tangential=params.contact.tangential, seed=int(params.seed), notes=tuple(notes))
+        tangential=params.contact.tangential, seed=int(params.seed), notes=tuple(notes),
+        axial_t=wm.t_s, axial_z=wm.z_m, axial_period=wm.period)
 
 
 def auger_mesh(geom, n_theta: int, n_r: int, shaft_above: float):

@@ -21,7 +21,9 @@ The scene as LIGGGHTS sees it (chips/scenes/transport.py is the reference):
 - the tool motion: `fix move/mesh rotate` about the z axis through the origin with the period
   2 pi / |Omega|, the axis along sign(Omega) e_z (LIGGGHTS turns by the right-hand rule about
   the axis, i.e. counter-clockwise about +z for axis +z: rpud's Omega > 0), then `wiggle` with
-  amplitude (0, 0, A) and period 1/f (z_tool = A sin(2 pi f t), rpud's sinusoid);
+  amplitude (0, 0, A) and period 1/f (z_tool = A sin(2 pi f t), rpud's sinusoid); the sampled
+  impact-stage history instead as `linear/variable` with a tabulated velocity, one `run` per
+  velocity segment (chips/peer/axial.py: `axial_vz.txt`, `axial_ns.txt`);
 - the run: ceil(t_end/dt) steps, in chunks of the K_re sample interval round(sample_dt/dt)
   (rpud's counts); a dump at each sample and at the end, then chips whose centre is above the
   exit height are deleted (rpud parks them at its sample: they have left the flute). Chips
@@ -42,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from . import axial as AX
 from . import mesh as M
 from .scene import PeerScene
 
@@ -99,7 +102,7 @@ def _box(scene: PeerScene, mesh_top: float):
     the hole bottom to a chip diameter above the mesh at the tool's highest position."""
     d = 2.0 * float(scene.radius.max())
     r = scene.r_hole + d
-    return (-r, r), (-r, r), (-d, mesh_top + abs(scene.amplitude_m) + d)
+    return (-r, r), (-r, r), (-d, mesh_top + scene.axial_max + d)
 
 
 def _pairs(scene: PeerScene, key: str) -> str:
@@ -141,7 +144,9 @@ def scene_variables(scene: PeerScene, mesh: M.PeerMesh, box) -> list[tuple[str, 
          "(deg) are one surface (LIGGGHTS' default; see chips/peer/liggghts.py CURVATURE)"),
         ("data_file", DATA, "packed charge"), ("stl_file", STL, "auger mesh"),
         ("dump_dir", DUMP_DIR, "dump folder (must exist)"),
-    ]
+    ] + ([("vz_file", AX.VZ_FILE, "sampled tool history: axial velocity per segment (m/s)"),
+          ("ns_file", AX.NS_FILE, "sampled tool history: steps per segment")]
+         if scene.has_history else [])
 
 
 BODY = """
@@ -183,11 +188,19 @@ fix wauger all wall/gran model hertz tangential history rolling_friction ${rolli
 fix whole all wall/gran model hertz tangential history rolling_friction ${rolling} primitive type 3 zcylinder ${r_hole} 0.0 0.0
 fix wbottom all wall/gran model hertz tangential history rolling_friction ${rolling} primitive type 3 zplane 0.0
 
+"""
+
+#: the tool motion of a sinusoid deck
+MOTION = """
 # ---- tool motion: rotation about the z axis (sense of omega), then the axial sinusoid -------
 variable axis_z    equal (${omega}>=0)-(${omega}<0)
 if "${omega} != 0" then "fix spin all move/mesh mesh auger rotate origin 0. 0. 0. axis 0. 0. ${axis_z} period $(2.0*PI/abs(v_omega))"
 if "${amplitude} != 0 && ${frequency} > 0" then "fix vib all move/mesh mesh auger wiggle amplitude 0. 0. ${amplitude} period $(1.0/v_frequency)"
 
+"""
+
+#: integration and output (both decks)
+OUTPUT = """
 fix integr all nve/sphere
 fix grav all gravity ${gravity} vector 0.0 0.0 -1.0
 
@@ -201,6 +214,10 @@ dump_modify dchips sort id format "%d %d %.12g %.12g %.12g %.12g %.12g %.12g %.1
 
 print "PEER N=$(count(all)) dt=${dt} nsteps=${nsteps} nsample=${nsample} nchunks=${nchunks}"
 
+"""
+
+#: the run of a sinusoid deck
+RUN = """
 # ---- run: sample, then remove the chips that left the flute (rpud parks them) ------------
 run 0
 if "${nchunks} < 1" then "jump SELF rest"
@@ -227,7 +244,8 @@ label end
 """
 
 
-def deck_text(scene: PeerScene, mesh: M.PeerMesh, box, contact=None) -> str:
+def deck_text(scene: PeerScene, mesh: M.PeerMesh, box, contact=None, axial=None) -> str:
+    """The deck; `axial` = {"segments", "seg_steps", "deviation"} of a history deck."""
     g = scene.auger
     head = [
         "# rpud transport scene for LIGGGHTS-PUBLIC 3.8 (written by `rpud export liggghts`;",
@@ -252,18 +270,27 @@ def deck_text(scene: PeerScene, mesh: M.PeerMesh, box, contact=None) -> str:
     for k, ov in (contact or {}).items():
         head.append(f"# Initial state on the {k} auger: {int((ov > 0).sum())} chips touch it, "
                     f"deepest overlap {max(float(ov.max()), 0.0):.3g} m")
+    if axial is not None:
+        head += [f"# Tool axial motion: the sampled history as {axial['segments']} velocity "
+                 f"segments of ~{axial['seg_steps']} steps (chips/peer/axial.py; fixed sample "
+                 "interval - do not -var sample_dt);",
+                 f"#   largest distance from rpud's z_tool over every step: "
+                 f"{axial['deviation']:.3g} m (exact at segment ends)."]
     head += [f"# note: {n}" for n in scene.notes]
     head.append("")
     width = 12
     for name, value, comment in scene_variables(scene, mesh, box):
         c = f"  # {comment}" if comment else ""
         head.append(f"variable {name:<{width}s} index {value}{c}")
-    return "\n".join(head) + "\n" + BODY
+    motion, run = (AX.MOTION, AX.RUN) if scene.has_history else (MOTION, RUN)
+    return "\n".join(head) + "\n" + BODY + motion + OUTPUT + run
 
 
-def export(scene: PeerScene, folder, fraction: float = 0.05) -> dict:
+def export(scene: PeerScene, folder, fraction: float = 0.05, seg_steps: int | None = None
+           ) -> dict:
     """Write the deck, data file and mesh into `folder` (module docstring); returns the paths
-    and the mesh numbers."""
+    and the mesh numbers. A sampled tool history is written as velocity segments of ~seg_steps
+    steps (chips.peer.axial; default: its sample spacing)."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / DUMP_DIR).mkdir(exist_ok=True)
@@ -280,7 +307,14 @@ def export(scene: PeerScene, folder, fraction: float = 0.05) -> dict:
         raise ValueError("export: a chip lies outside the simulation box")
     paths = {"deck": folder / DECK, "data": write_data(folder / DATA, scene, box),
              "stl": M.write_stl(folder / STL, mesh.points, mesh.triangles)}
-    paths["deck"].write_text(deck_text(scene, mesh, box, contact))
+    axial = None
+    if scene.has_history:
+        seg = seg_steps or AX.default_seg_steps(scene)
+        steps, v = AX.segments(scene, seg)
+        paths["vz"], paths["ns"] = AX.write_tables(folder, steps, v)
+        axial = {"segments": int(steps.size), "seg_steps": int(seg),
+                 "deviation": AX.deviation(scene, steps, v)}
+    paths["deck"].write_text(deck_text(scene, mesh, box, contact, axial))
     meta = {"n_chips": scene.n, "tracked": scene.tracked.tolist(), "dt": scene.dt,
             "z_d": scene.z_d, "z_exit": scene.z_exit, "r_hole": scene.r_hole,
             "mesh": {"triangles": int(len(mesh.triangles)), "n_theta": mesh.n_theta,
@@ -289,7 +323,7 @@ def export(scene: PeerScene, folder, fraction: float = 0.05) -> dict:
             "initial_contacts": {k: {"chips": int((ov > 0).sum()),
                                      "max_overlap_m": max(float(ov.max()), 0.0)}
                                  for k, ov in contact.items()},
-            "notes": list(scene.notes)}
+            "axial": axial, "notes": list(scene.notes)}
     (folder / META).write_text(json.dumps(meta, indent=1))
     paths["meta"] = folder / META
     return {"paths": paths, "mesh": mesh, "box": box}

@@ -13,7 +13,12 @@ chips/scenes/transport.py) from the same initial state, in SI units and the WORL
 - the borehole: wall rho = r_hole (rock), hole bottom z = 0 (rock);
 - the auger (`chips.auger.AugerGeometry`, its flute bottom z_b in the world frame at t = 0) and
   its motion: rotation about +z at `omega_rad_s` (signed: > 0 counter-clockwise seen from +z;
-  rpud's lifting sense is already applied) and the axial sinusoid z_tool(t) = A sin(2 pi f t);
+  rpud's lifting sense is already applied) and the axial motion z_tool(t): the sinusoid
+  A sin(2 pi f t), or the sampled impact-stage history (`axial_t`, `axial_z`: z_tool linearly
+  interpolated between samples, as chips.motion.ToolMotion; with `axial_period` = (t0, T) it
+  repeats with period T from t0, as chips.motion.WorldMotion repeats a history shorter than the
+  run after removing its drift - the samples here are the drift-removed ones); the auger above
+  is at its t = 0 pose, z_bottom including z_tool(0);
 - the run: t_end, the K_re sample interval, the exit height (chips above it have left the
   flute), the discharge height z_d of K_re, the top of the borehole wall, the tracked chips.
 
@@ -77,6 +82,9 @@ class PeerScene:
     z_d: float
     z_top: float
     tracked: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    axial_t: np.ndarray | None = None
+    axial_z: np.ndarray | None = None
+    axial_period: tuple | None = None
     rolling: str = "epsd2"
     normal: str = "hertz"
     tangential: str = "history"
@@ -103,6 +111,25 @@ class PeerScene:
         for key in ("dt", "t_end", "sample_dt", "r_hole"):
             if not getattr(self, key) > 0:
                 raise ValueError(f"{key} = {getattr(self, key)}: allowed: > 0")
+        if (self.axial_t is None) != (self.axial_z is None):
+            raise ValueError("axial_t / axial_z: give both or neither")
+        if self.axial_t is not None:
+            at = np.array(self.axial_t, dtype=np.float64).reshape(-1)
+            az = np.array(self.axial_z, dtype=np.float64).reshape(-1)
+            if at.size < 2 or az.shape != at.shape or np.any(np.diff(at) <= 0) or not (
+                    np.all(np.isfinite(at)) and np.all(np.isfinite(az))):
+                raise ValueError(f"axial_t / axial_z: shapes {at.shape} / {az.shape}; allowed: "
+                                 "finite, strictly increasing times, >= 2 samples, one z each")
+            if self.axial_period is not None:
+                t0, T = (float(v) for v in self.axial_period)
+                if not (math.isfinite(t0) and T > 0):
+                    raise ValueError(f"axial_period = {self.axial_period}: allowed: (t0, T) "
+                                     "with T > 0")
+                object.__setattr__(self, "axial_period", (t0, T))
+            for a in (at, az):
+                a.setflags(write=False)
+            object.__setattr__(self, "axial_t", at)
+            object.__setattr__(self, "axial_z", az)
         for a in (x, r, rho, tr):
             a.setflags(write=False)
         object.__setattr__(self, "x", x)
@@ -136,6 +163,34 @@ class PeerScene:
         return int(math.ceil(self.t_end / self.dt))
 
     @property
+    def has_history(self) -> bool:
+        """True when the axial motion is the sampled history, not the sinusoid."""
+        return self.axial_t is not None
+
+    def axial_offset(self, t) -> np.ndarray:
+        """z_tool(t) (m): the sinusoid A sin(2 pi f t), or the sampled history linearly
+        interpolated (np.interp, its end values held outside it), its time wrapped into
+        [t0, t0 + T) when it repeats (module docstring)."""
+        t = np.asarray(t, dtype=np.float64)
+        if not self.has_history:
+            return self.amplitude_m * np.sin(2.0 * math.pi * self.frequency_hz * t)
+        if self.axial_period is not None:
+            t0, T = self.axial_period
+            t = t0 + np.mod(t - t0, T)
+        return np.interp(t, self.axial_t, self.axial_z)
+
+    @property
+    def axial_max(self) -> float:
+        """Highest axial offset of the tool over the run relative to its t = 0 pose: |A| for
+        the sinusoid, max z - z(0) of the sampled history."""
+        if self.has_history:
+            return float(self.axial_z.max() - self.axial_offset(0.0))
+        return abs(self.amplitude_m)
+
+    @property
     def axial_min(self) -> float:
-        """Lowest axial offset of the tool over the run, -|A| (0 without vibration)."""
+        """Lowest axial offset of the tool over the run, relative to its t = 0 pose: -|A| for
+        the sinusoid (0 without vibration), min z - z(0) of the sampled history."""
+        if self.has_history:
+            return float(self.axial_z.min() - self.axial_offset(0.0))
         return -abs(self.amplitude_m) if self.frequency_hz > 0 else 0.0

@@ -260,18 +260,12 @@ def test_reader_applies_rpuds_ledger_rule(tmp_path):
 
 
 # ------------------------------------------------------------------------------ refusals
-def test_refuses_clumps_bonded_and_the_history_motion():
+def test_refuses_clumps_and_bonded():
     p = chips.Params()
     for fid in ("clumps", "bonded"):
         q = dataclasses.replace(p, transport=dataclasses.replace(p.transport, fidelity=fid))
         with pytest.raises(ValueError, match="chips.transport.fidelity"):
             scene_from_params(q)
-    q = dataclasses.replace(p, tool=dataclasses.replace(p.tool, source="coupled",
-                                                        motion_shape="history"))
-    motion = chips.ToolMotion(3e-4, 50.0, 120.0, t_s=np.linspace(0, 0.1, 11),
-                              z_m=np.zeros(11))
-    with pytest.raises(ValueError, match="chips.tool.source = 'coupled'"):
-        scene_from_params(q, motion)
 
 
 def test_cli_parses_and_leaves_other_commands_alone():
