@@ -19,6 +19,15 @@ that every K_re sample step (a multiple of round(sample_dt / dt)) and the last s
 boundaries: the deck removes the chips that left the flute there, as rpud does. A deck of this
 kind must be run with the sample interval it was written for (its `-var sample_dt` is fixed);
 `-var t_end` may shorten the run.
+
+CAUTION (measured, tests/chips/test_peer_tangential.py): LIGGGHTS evaluates the forces once more
+at the start of every `run` without updating the shear history; at a sliding contact whose
+spring sits at (or, at a new contact, below) the cap, that force is spring + the uncapped
+tangential damping gamma_t v_t and acts for half a step. A deck with one `run` per velocity
+segment repeats this kick every `seg_steps` steps at every sliding contact (the sinusoid deck
+only once per sample interval), so the history deck reproduces rpud's tool kinematics exactly
+but adds an artificial tangential drag; use long segments (--history-steps) and check the
+result against a longer segment length before trusting it.
 """
 from __future__ import annotations
 

@@ -14,11 +14,11 @@ class Sampler:
     """Observer: every `interval` steps the bodies (chips: spheres, or clumps by their centre of
     mass) above the exit height are recorded in the discharge ledger and parked, those found
     outside the borehole too (recorded below z_d: a leak); then one sample of K_re, the mean
-    tool load since the last sample, the tracked trajectories, the chips in the domain and the
-    broken bonds."""
+    tool load since the last sample, the tracked trajectories, the chips in the domain, their
+    mean height (`zmean`, m; NaN when none is left) and the broken bonds."""
 
     #: the per-sample series (lists; checkpointed as arrays)
-    SERIES = ("t", "kre", "mz", "fz", "traj", "n_in", "broken")
+    SERIES = ("t", "kre", "mz", "fz", "traj", "n_in", "broken", "zmean")
 
     def __init__(self, interval, fid, ledger, aug, tracked):
         self.interval = interval
@@ -88,6 +88,7 @@ class Sampler:
         self.fz.append(fz)
         self.traj.append(np.where(parked[self.tracked, None], np.nan, x[self.tracked]))
         self.n_in.append(int((~parked).sum()))
+        self.zmean.append(float(np.mean(x[~parked, 2])) if (~parked).any() else math.nan)
         self.broken.append(self.fid.n_broken())
 
     # -- checkpoint
