@@ -14,8 +14,9 @@ and once with 2 threads / 2 ranks on a short rotation + vibration run.
     python benchmarks/chips_peer.py --t-end 3 --seeds 1 2 3 --out /tmp/peer_runs/bench3
     python benchmarks/chips_peer.py --set chips.chip_steel.friction=0.3 ...   # variants
 
-Long: ~3 min of LIGGGHTS per simulated second of the fast scene on one core (its moving-mesh
-update dominates); --jobs runs that many LIGGGHTS decks at once.
+Long: 5-18 min of LIGGGHTS per simulated second of the fast scene on one core of a shared 2-core
+machine (its moving-mesh update dominates; docs/chips_peer.md); --jobs runs that many LIGGGHTS
+decks at once. Measured in docs/chips_peer.md: --t-end 0.2 --jobs 2 --no-scaling.
 """
 from __future__ import annotations
 
