@@ -19,6 +19,8 @@ SCENES = ("box_settle", "transport", "repose")
 ROLLING = ("epsd2", "cdt", "off")
 #: chip particles of the transport scene (chips/scenes/transport/fidelity.py)
 FIDELITIES = ("spheres", "clumps", "bonded")
+#: the auger surface of the transport scene (chips/mesh_wall.py)
+AUGER_SURFACES = ("analytic", "mesh")
 #: chip particles of the repose scene
 SHAPES = ("spheres", "clumps")
 #: the three spheres of a clump or bonded chip: on an equilateral triangle or a line
@@ -275,10 +277,28 @@ class Transport(ChipSizes):
                                  "case)", ge=0.0, le=2.0)
     n_summary: int = param(200, "1", "largest number of K_re(t) samples in the summary "
                            "(decimated; the CSV keeps all)", ge=2, le=100000)
+    auger_surface: str = field(default="analytic", metadata={
+        "choices": AUGER_SURFACES,
+        "doc": "the auger's contact surface: the analytic helicoid, shaft and tip, or the "
+               "triangle mesh the LIGGGHTS export writes as its STL (chips/mesh_wall.py; the "
+               "packing always uses the analytic surface, so both start from the same chips; "
+               "docs/chips_transport.md, Mesh auger)", "source": "issue 15"})
+    mesh_fraction: float = param(0.05, "1", "mesh auger: the mesh is refined until its largest "
+                                 "distance from the analytic surface is within this fraction of "
+                                 "the smallest chip radius d_min/2 (the peer export's rule, "
+                                 "chips/peer/mesh.py)", "issue 15", gt=0.0, le=1.0)
+    mesh_file: str = field(default="", metadata={
+        "doc": "mesh auger: an ASCII STL of the auger in the tool frame (the auger.stl of "
+               "`rpud export liggghts`) instead of the mesh built by mesh_fraction (empty = "
+               "build it)", "source": "issue 15"})
 
     def __post_init__(self):
         check(self)
         self.check_sizes()
+        if self.mesh_file and self.auger_surface != "mesh":
+            raise ValueError(f"mesh_file = {self.mesh_file!r} with auger_surface = "
+                             f"{self.auger_surface!r}: allowed: auger_surface = \"mesh\" (or "
+                             "mesh_file = \"\")")
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ class AugerWall:
     def __init__(self, geom: A.AugerGeometry, motion, material: int):
         self.geom = geom
         self.g = A.pack_auger(geom)
+        self.ro = float(self.g[KA.G_RO])    #: candidate radius: the surface's largest rho
         self.motion = motion
         self.material = int(material)
         self.cand = np.zeros(0, dtype=np.int64)
@@ -37,7 +38,7 @@ class AugerWall:
 
     def rebuild(self, sim, perm):
         flags = np.zeros(sim.n, dtype=np.int8)
-        ka.auger_candidates(sim.x, sim.r, sim.skin, self.g[KA.G_RO], self.zlow, flags)
+        ka.auger_candidates(sim.x, sim.r, sim.skin, self.ro, self.zlow, flags)
         cand = np.flatnonzero(flags).astype(np.int64)
         ahist = np.zeros((cand.size * ka.N_COMP, N_HIST))
         if self.cand.size and perm is not None:
@@ -45,14 +46,23 @@ class AugerWall:
             old_slot[self.cand] = np.arange(self.cand.size)
             ka.remap_auger_history(cand, ahist, old_slot, perm.astype(np.int64), self.ahist)
         self.cand, self.ahist = cand, ahist
-        self.scratch = np.zeros((cand.size, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
+        self.scratch = self.new_scratch(cand.size)
+
+    def new_scratch(self, n: int) -> np.ndarray:
+        """The contact kernel's work rows for n candidates."""
+        return np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
 
     def add_forces(self, sim):
         if self.cand.size == 0:
             return
+        self.contact_forces(sim, sim.f, sim.t)
+
+    def contact_forces(self, sim, f, t):
+        """Add the auger's contact forces on the candidates to f, t (the analytic surface;
+        `chips.mesh_wall.MeshAugerWall` overrides this with the triangle mesh)."""
         ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
                         self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
-                        self.material, sim.ptab, sim._rolling_code, sim.dt, sim.f, sim.t)
+                        self.material, sim.ptab, sim._rolling_code, sim.dt, f, t)
 
     def memory_bytes(self) -> int:
         return self.cand.nbytes + self.ahist.nbytes + self.scratch.nbytes

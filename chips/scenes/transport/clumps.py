@@ -33,10 +33,9 @@ from ...checkpoint import clump_arrays, restore_simulation
 from ...engine import Watchdog
 from ...motion import RestMotion
 from ...timestep import rayleigh_time, time_step_limits
-from ...tool import AugerWall
 from .charge import insert_chips, settle, settle_scale
 from .fidelity import Spheres
-from .load import MeasuredAugerWall
+from .load import auger_wall, restore_auger_wall
 from .world import MAT_CHIP, MAT_ROCK, MAT_STEEL, time_step
 
 
@@ -86,7 +85,7 @@ class Clumps(Spheres):
     # -- engine: the one place this fidelity builds (and restores) its simulation
     def simulation(self, ch: ClumpCharge, motion, gravity, dt, scale, measured=True):
         p, world = self.params, self.world
-        aug = (MeasuredAugerWall if measured else AugerWall)(world.geom, motion, MAT_STEEL)
+        aug = auger_wall(world, motion, MAT_STEEL, measured)
         wd = Watchdog(p.watchdog_interval, p.watchdog_factor, energy_scale=scale)
         sim = CE.ClumpSimulation(ch.com, ch.quat, ch.mass, ch.inertia, ch.owner, ch.offsets,
                                  ch.radius, np.zeros(ch.radius.size, np.int32), world.materials,
@@ -100,7 +99,7 @@ class Clumps(Spheres):
         return sim, aug
 
     def restore(self, st, arr, wmotion, threads, warnings):
-        aug = MeasuredAugerWall.from_checkpoint(self.world.geom, wmotion, MAT_STEEL, arr)
+        aug = restore_auger_wall(self.world, wmotion, MAT_STEEL, arr)
         sim = restore_simulation(CE.ClumpSimulation, st, self.world.materials, threads=threads,
                                  tool=aug, arrays=arr, warnings=warnings)
         return sim, aug

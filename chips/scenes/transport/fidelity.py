@@ -19,9 +19,8 @@ from ...checkpoint import restore_simulation
 from ...engine import Simulation, Watchdog
 from ...motion import RestMotion
 from ...sink import Sink
-from ...tool import AugerWall
 from .charge import insert_chips, settle, settle_scale
-from .load import MeasuredAugerWall
+from .load import auger_wall, restore_auger_wall
 from .world import MAT_CHIP, MAT_STEEL, time_step
 
 
@@ -59,7 +58,7 @@ class Spheres:
         """(engine, auger wall, sink) of spheres at x, r (input order); measured = False:
         the packing's (no load measurement, `World.packing_cylinders`)."""
         p, world = self.params, self.world
-        aug = (MeasuredAugerWall if measured else AugerWall)(world.geom, motion, MAT_STEEL)
+        aug = auger_wall(world, motion, MAT_STEEL, measured)
         sink = Sink(r.size)
         wd = Watchdog(p.watchdog_interval, p.watchdog_factor, energy_scale=energy_scale)
         sim = Simulation(x, r, np.zeros(r.size, dtype=np.int32), world.materials, world.ptab,
@@ -72,7 +71,7 @@ class Spheres:
         return sim, aug, sink
 
     def restore(self, st, arr, wmotion, threads, warnings):
-        aug = MeasuredAugerWall.from_checkpoint(self.world.geom, wmotion, MAT_STEEL, arr)
+        aug = restore_auger_wall(self.world, wmotion, MAT_STEEL, arr)
         self.sink = Sink.from_checkpoint(arr)
         self.bonds = self.restore_bonds(arr)
         sim = restore_simulation(Simulation, st, self.world.materials, threads=threads,

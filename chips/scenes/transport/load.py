@@ -6,16 +6,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...kernels import auger as KA
 from ...kernels import auger_walls as ka
+from ...mesh_wall import MeshAugerWall
 from ...tool import AugerWall
 
 
 class MeasuredAugerWall(AugerWall):
     """AugerWall that also measures the load of the chips on the tool (module docstring)."""
 
-    def __init__(self, geom, motion, material):
-        super().__init__(geom, motion, material)
+    def __init__(self, geom, motion, material, **surface):
+        super().__init__(geom, motion, material, **surface)
         self.acc = np.zeros(3)
         self.fa = np.zeros((0, 3))
         self.ta = np.zeros((0, 3))
@@ -26,12 +26,13 @@ class MeasuredAugerWall(AugerWall):
                 "aug_fa": self.fa, "aug_ta": self.ta}
 
     @classmethod
-    def from_checkpoint(cls, geom, motion, material, arr):
-        """The wall as `checkpoint_arrays` saved it."""
-        aug = cls(geom, motion, material)
+    def from_checkpoint(cls, geom, motion, material, arr, **surface):
+        """The wall as `checkpoint_arrays` saved it (`surface`: the subclass's own keywords,
+        the mesh of `MeasuredMeshAugerWall`)."""
+        aug = cls(geom, motion, material, **surface)
         aug.cand = arr["aug_cand"].astype(np.int64)
         aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
-        aug.scratch = np.zeros((aug.cand.size, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
+        aug.scratch = aug.new_scratch(aug.cand.size)
         aug.acc = arr["aug_acc"].astype(np.float64)
         aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
         aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
@@ -44,9 +45,7 @@ class MeasuredAugerWall(AugerWall):
         if self.cand.size == 0:
             self.acc[2] += 1.0
             return
-        ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
-                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
-                        self.material, sim.ptab, sim._rolling_code, sim.dt, self.fa, self.ta)
+        self.contact_forces(sim, self.fa, self.ta)
         ka.gather_tool_load(self.cand, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
 
     def take_mean(self):
@@ -55,3 +54,26 @@ class MeasuredAugerWall(AugerWall):
         mz, fz = -self.acc[0] / k, -self.acc[1] / k
         self.acc[:] = 0.0
         return mz, fz
+
+
+class MeasuredMeshAugerWall(MeasuredAugerWall, MeshAugerWall):
+    """The mesh auger (`chips.mesh_wall.MeshAugerWall`) with the load measurement above."""
+
+
+def auger_wall(world, motion, material, measured=True):
+    """The run's auger wall: on `world.mesh` (transport.auger_surface = "mesh") or the analytic
+    surface, with the load measurement (the run) or without (the packing, always analytic: a
+    mesh run starts from the same chips as the analytic one)."""
+    if not measured:
+        return AugerWall(world.geom, motion, material)
+    if world.mesh is None:
+        return MeasuredAugerWall(world.geom, motion, material)
+    return MeasuredMeshAugerWall(world.geom, motion, material, mesh=world.mesh)
+
+
+def restore_auger_wall(world, motion, material, arr):
+    """`auger_wall` of a run as its checkpoint arrays `arr` saved it."""
+    if world.mesh is None:
+        return MeasuredAugerWall.from_checkpoint(world.geom, motion, material, arr)
+    return MeasuredMeshAugerWall.from_checkpoint(world.geom, motion, material, arr,
+                                                 mesh=world.mesh)

@@ -15,6 +15,7 @@ from ... import checkpoint
 from ... import metrics as M
 from ...engine import BlowUpError
 from ...kernels import auger as KA
+from ...mesh_wall import mesh_summary
 from ...motion import ToolMotion, WorldMotion, z_tool_min
 from ...params import Auger, Params, Transport
 from .bonded import Bonded
@@ -198,9 +199,10 @@ class Run:
         load = -mz * (np.sign(om) if om != 0 else 1.0)
         lim, dt, bonds, run_wall = self.lim, self.dt, fid.bonds, self.run_wall
         r_id = sim.by_id("r")
+        method = fid.method if world.mesh is None else fid.method.replace("analytic", "mesh")
         summary = {
             "scene": "transport", "method": f"DEM hertz/history/{params.contact.rolling}, "
-            f"{fid.method}", "fidelity": sec.fidelity,
+            f"{method}", "fidelity": sec.fidelity, "auger_surface": sec.auger_surface,
             "K_re_final": float(kre[-1]), "K_re_t": {"t_s": td.tolist(), "value": kd.tolist()},
             "z_d_m": self.z_d, "h_bed_m": sec.h_bed, "bed_top_m": bed["top"],
             "t_end_s": float(sim.time), "n_chips": int(self.n_chips),
@@ -225,6 +227,8 @@ class Run:
         warnings = list(self.warnings) + self.speed_summary(summary, t)
         if self.resumed_at:
             summary["resumed_at_steps"] = list(self.resumed_at)
+        if world.mesh is not None:
+            summary.update(mesh_summary(world.mesh, 0.5 * sec.d_min))
         summary = fid.summary(self, summary)
         return {"summary": summary, "warnings": warnings, "broken": np.array(sampler.broken),
                 "x": sim.by_id("x"), "v": sim.by_id("v"), "w": sim.by_id("w"), "r": r_id,

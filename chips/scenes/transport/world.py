@@ -11,6 +11,7 @@ import numpy as np
 from ... import auger as A
 from ...kernels.walls import CY_COLS, PL_COLS
 from ...materials import pair_table
+from ...mesh_wall import peer_auger_mesh, shaft_above, stl_auger_mesh
 from ...motion import tool_speed, z_tool_min
 from ...params import Auger, Transport
 from ...timestep import check_dt, rayleigh_time, time_step_limits
@@ -30,6 +31,7 @@ class World:
     z_exit: float
     z_top: float
     h_fill: float = 0.0   #: height of the packing's insertion column, fill_factor h_bed
+    mesh: object = None   #: chips.mesh_wall.AugerMesh when transport.auger_surface = "mesh"
 
     def packing_cylinders(self) -> np.ndarray:
         """The borehole wall of the packing: the run's, extended up to the insertion column's
@@ -75,7 +77,24 @@ def build_world(params, sec: Transport, auger: Auger, motion) -> World:
     cyl = np.zeros((1, CY_COLS))
     cyl[0] = [0.0, 0.0, r_hole, 1.0, -sec.d_max, z_top, 0.0, MAT_ROCK]
     return World(geom, mats, ptab, planes, cyl, r_hole, z_exit, z_top,
-                 sec.fill_factor * sec.h_bed)
+                 sec.fill_factor * sec.h_bed, auger_mesh(sec, geom, z_top, motion))
+
+
+def auger_mesh(sec: Transport, geom, z_top: float, motion):
+    """The mesh auger of `transport.auger_surface = "mesh"` (None: the analytic one): the STL
+    `mesh_file`, or the peer export's mesh within mesh_fraction of d_min/2
+    (chips.mesh_wall)."""
+    if sec.auger_surface != "mesh":
+        return None
+    if sec.mesh_file:
+        from pathlib import Path
+        if not Path(sec.mesh_file).is_file():
+            raise ValueError(f"chips.transport.mesh_file = {sec.mesh_file!r}: no such file; "
+                             "allowed: an ASCII STL of the auger (rpud export liggghts writes "
+                             "one) or \"\"")
+        return stl_auger_mesh(sec.mesh_file, geom)
+    above = shaft_above(geom, z_top, sec.d_max, z_tool_min(motion, sec.t_end))
+    return peer_auger_mesh(geom, 0.5 * sec.d_min, above, sec.mesh_fraction)
 
 
 def time_step(params, world: World, r, mass):
