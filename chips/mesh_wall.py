@@ -10,8 +10,10 @@ helicoid, so that "analytic vs mesh" can be told apart from "rpud vs LIGGGHTS" (
   mesh of its ladder within `fraction` of the smallest chip radius of the analytic auger, the
   same triangles `rpud export liggghts` writes), built once per geometry in a process.
 - `stl_auger_mesh`: any ASCII STL in the tool frame (the exported auger.stl, or a hand-made
-  mesh); its vertices are merged and each triangle is given the component of the analytic
-  feature nearest to its centroid, its distance from the analytic auger measured.
+  mesh); its vertices are merged and each triangle is given the surface (and component) of the
+  analytic patch nearest to its centroid, its distance from the analytic auger measured as the
+  peer export measures its own (chips.peer.mesh.deviation: 15 points of every triangle against
+  its patch).
 - `MeshAugerWall`: the engine hook (`chips.engine.Tool`, same interface, history layout,
   candidates and load measurement as `chips.tool.AugerWall`); its contacts are
   `chips.kernels.mesh_walls` (one contact per sphere and component, history per component, so
@@ -101,18 +103,15 @@ def nearest_surface(points, geom) -> np.ndarray:
 
 def stl_auger_mesh(path, geom) -> AugerMesh:
     """An ASCII STL in the tool frame as an AugerMesh (module docstring)."""
-    from .peer.mesh import merge_vertices, read_stl
+    from .peer.mesh import deviation, merge_vertices, read_stl
     v, _ = read_stl(path)
     if v.size == 0:
         raise ValueError(f"chips.transport.mesh_file = {str(path)!r}: no facets; allowed: an "
                          "ASCII STL of the auger")
     pts, tris = merge_vertices(v.reshape(-1, 3), np.arange(v.shape[0] * 3).reshape(-1, 3),
                                1e-9 * geom.outer_diameter)
-    cen = pts[tris].mean(axis=1)
-    sid, _ = nearest_surface(cen, geom)
-    _, dv = nearest_surface(pts, geom)
-    _, dc = nearest_surface(cen, geom)
-    return AugerMesh(pts, tris, components(sid), float(max(dv.max(), dc.max())), 0.0,
+    sid, _ = nearest_surface(pts[tris].mean(axis=1), geom)
+    return AugerMesh(pts, tris, components(sid), float(deviation(pts, tris, sid, geom)), 0.0,
                      f"STL {path} ({len(tris)} triangles)")
 
 
