@@ -40,7 +40,7 @@ _FEATURE_SURFACE = ((KA.FEATURE_SHAFT, KA.SURF_SHAFT), (KA.FEATURE_UPPER, KA.SUR
                     (KA.FEATURE_LOWER, KA.SURF_LOWER), (KA.FEATURE_RIM, KA.SURF_RIM),
                     (KA.FEATURE_CAPS, KA.SURF_CAP), (KA.FEATURE_TIP, KA.SURF_TIP))
 #: grid cell / the largest sphere radius (measured: docs/performance.md, mesh wall)
-CELL_PER_REACH = 1.0
+CELL_PER_REACH = 0.5
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,7 +9,11 @@ stiffest / finest run of that family (the reference, error 0 by definition):
   3e7 Pa (dt follows G through the Rayleigh time: dt ~ sqrt(rho / G));
 - PSD truncation: smallest chip d_min = 0.5, 0.4 (the fast preset) mm; reference 0.3 mm (the
   chip count and dt follow d_min: the cost lever of the size distribution);
-- particle shape: spheres only for now (clumps and bonded chips are not wired into the engine).
+- particle shape: spheres only for now (clumps and bonded chips are not wired into the engine);
+- auger surface: the triangle mesh of the LIGGGHTS export (chips/mesh_wall.py) within
+  mesh_fraction = 0.05 (default rule) and 0.02 (not quick) of d_min/2; reference the analytic
+  surface (the default). The packing is the analytic one in all three, so the error is the
+  surface's alone.
 
 Error = RMS over the common sample times of |K_re(t) - K_re,ref(t)| (a mass fraction, 0..1).
 A different d_min draws a different packing, so that family's error includes the
@@ -94,6 +98,12 @@ def sweep(quick: bool = False) -> list[dict]:
     rows += _family("PSD d_min", metric,
                     [(f"{d * 1e3:g} mm", p0, dataclasses.replace(base, d_min=d),
                       d == base.d_min) for d in dm], f"d_min {dm[-1] * 1e3:g} mm")
+    # auger surface: mesh against the analytic one
+    fr = (0.05,) if quick else (0.05, 0.02)
+    rows += _family("auger surface", metric,
+                    [(f"mesh {f:g} r_min", p0,
+                      dataclasses.replace(base, auger_surface="mesh", mesh_fraction=f), False)
+                     for f in fr] + [("analytic", p0, base, True)], "analytic")
     return rows
 
 
