@@ -175,3 +175,50 @@ def test_sliding_across_many_triangles_decelerates_at_mu_g():
     vb, tb = sim.v[0, 0], sim.time
     assert (sim.x[0, 0] - xa) / h > 80       # ~2 triangles per cell crossed
     np.testing.assert_allclose((va - vb) / (tb - ta), mu * g, rtol=1e-3)
+
+
+@pytest.mark.parametrize("handedness", [1, -1])
+def test_shaft_edge_contact_of_the_turning_tool_equals_the_analytic_wall(handedness):
+    """On the radial line through a shaft vertex column the faceted shaft's closest point is
+    that column's edge - the analytic shaft's point: the turned, shifted, spinning and moving
+    tool gives the same force and torque (frames, normal, wall velocity) on both walls."""
+    from chips.auger import pack_auger
+    from chips.kernels import auger as KA
+    from chips.kernels import auger_walls as kaw
+    from chips.mesh_wall import peer_auger_mesh
+    geom = AugerGeometry(handedness=handedness, z_bottom=0.4e-3)
+    mesh = peer_auger_mesh(geom, 0.2e-3, 1e-3)
+    p, tri_idx, comp = mesh.points, mesh.triangles, mesh.component
+    shaft = np.unique(tri_idx[comp == 0])
+    z_mid = geom.z_bottom + 0.5 * geom.flute_length
+    k = shaft[np.argmin(np.abs(p[shaft, 2] - z_mid))]
+    th = math.atan2(p[k, 1], p[k, 0])
+    # between two turns of the flight at that angle, off the vertex row
+    b = geom.lead_per_radian
+    base = geom.z_bottom + b * (handedness * th % (2 * math.pi))
+    z = base + 2 * geom.pitch + geom.flight_thickness + 0.5 * (geom.pitch - geom.flight_thickness)
+    rs = geom.shaft_radius + RS - DELTA
+    pt = (rs * math.cos(th), rs * math.sin(th), z)
+    phi, ztool, omega, zdot = 0.7, 0.2e-3, -12.0, 0.05
+    x = np.array([KA.tool_to_world(*pt, phi, ztool)])
+    m = np.array([CHIP.density * 4 / 3 * math.pi * RS ** 3])
+    args = (x, np.zeros((1, 3)), np.zeros((1, 3)), np.array([RS]), m, np.zeros(1, np.int32),
+            np.zeros(1, np.int64), np.zeros((N_COMP, N_HIST)))
+    fa, ta = np.zeros((1, 3)), np.zeros((1, 3))
+    kaw.auger_forces(*args, np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)),
+                     pack_auger(geom), phi, ztool, omega, zdot, 1, TAB, ROLLING_CODES["off"],
+                     1e-7, fa, ta)
+    args = args[:7] + (np.zeros((N_COMP, N_HIST)),)
+    tri = km.pack_triangles(p, tri_idx)
+    lo, inv_h, dims, cs, ct = km.bin_triangles(tri, RS, 0.5 * RS)
+    fm, tm = np.zeros((1, 3)), np.zeros((1, 3))
+    km.mesh_forces(*args, np.zeros((1, N_COMP, km.SCRATCH_COLS)), tri,
+                   np.asarray(comp, np.int64), lo, inv_h, dims, cs, ct, phi, ztool, omega, zdot,
+                   1, TAB, ROLLING_CODES["off"], 1e-7, fm, tm)
+    scale = hertz(DELTA, RS)
+    # the one contact is the shaft's: its normal (radial, turned by phi) force is Hertz (the
+    # wall moves tangentially there: v_n = 0, no normal damping)
+    e_rho = np.array([math.cos(th + phi), math.sin(th + phi), 0.0])
+    assert fa[0] @ e_rho == pytest.approx(scale, rel=1e-9)
+    np.testing.assert_allclose(fm, fa, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(tm, ta, rtol=0, atol=1e-9 * scale * RS)
