@@ -9,7 +9,9 @@
 - a sphere sliding across ~200 triangles decelerates at exactly mu g while it slips (Coulomb
   sliding, F_t = mu m g; the slip lasts 2/7 v0 / (mu g), then it rolls): a history lost at
   the triangle edges would cost ~2 steps of friction per crossing (~10 % here);
-- the closest point on a triangle against brute-force sampling of the triangle.
+- the closest point on a triangle against brute-force sampling of the triangle;
+- on the radial line through a shaft vertex column of the auger mesh the turning, moving tool
+  gives the analytic wall's force and torque (frames, normal, wall velocity).
 """
 import math
 
