@@ -146,11 +146,17 @@ def fe2d_richardson(params, f_r_h: float) -> dict:
     size, err = |f_h - f_2h| / ((2^p - 1) f_h) with the safe rate :data:`RATE`."""
     t0 = time.perf_counter()
     h = params.fe.mesh_size
-    h2 = min(2.0 * h, 0.1)
-    f2 = _modal_f_r(params, h2)
     p = RATE[params.fe.element_order]
-    err = abs(f_r_h - f2) / (((h2 / h) ** p - 1.0) * f_r_h)
-    return {"value": float(err), "f_r_2h_hz": f2, "rate": p, "wall_s": time.perf_counter() - t0}
+    if 2.0 * h <= 0.05:     # the coarser mesh: f_h - f* = (f_2h - f_h) / (2^p - 1)
+        h2 = 2.0 * h
+        f2 = _modal_f_r(params, h2)
+        err = abs(f_r_h - f2) / ((2.0 ** p - 1.0) * f_r_h)
+    else:                   # at the top of the range, the finer: (f_h - f_h/2) 2^p / (2^p - 1)
+        h2 = 0.5 * h
+        f2 = _modal_f_r(params, h2)
+        err = abs(f_r_h - f2) * 2.0 ** p / ((2.0 ** p - 1.0) * f_r_h)
+    return {"value": float(err), "f_r_2h_hz": f2, "h2_m": h2, "rate": p,
+            "wall_s": time.perf_counter() - t0}
 
 
 def wavelength_scale(params) -> float:
@@ -182,8 +188,9 @@ def fe2d_a_priori(params, table: list[dict], order: int, h: float) -> float:
 
 
 # --------------------------------------------------------------------------- the stage's hooks
-def error_estimates(params, result) -> dict:
-    """``{key: {"value": rel, "method": text, ...}}`` for the summary (docs/architecture.md)."""
+def error_estimates(params, result, table: dict) -> dict:
+    """``{key: {"value": rel, "method": text, "cost_s": s}}`` of f_r and the tip amplitude
+    (the shape of every stage's estimates: docs/architecture.md)."""
     out: dict = {}
     if result.fidelity == "tm1d":
         ind = tm1d_indicator(params)
@@ -194,23 +201,29 @@ def error_estimates(params, result) -> dict:
             out[key] = {"value": ind[key], "method": how, "cost_s": ind["wall_s"]}
     else:
         r = fe2d_richardson(params, result.f_r_hz)
-        how = (f"fe2d discretisation: Richardson on h and 2h (f_2h {r['f_r_2h_hz']:.1f} Hz, "
-               f"rate {r['rate']:g} assumed, the low end of the measured)")
+        prior = fe2d_a_priori(params, table.get("fe2d", []), params.fe.element_order,
+                              params.fe.mesh_size)
+        how = (f"fe2d discretisation: max of Richardson on h and h' = {r['h2_m'] * 1e3:.3g} mm "
+               f"(modal solve only, f_r' {r['f_r_2h_hz']:.1f} Hz, rate {r['rate']:g}: the low "
+               f"end of the measured) = {r['value']:.2g} and the shipped table at this h / "
+               f"wavelength = {prior:.2g}")
         for key in KEYS:
-            out[key] = {"value": r["value"], "method": how, "cost_s": r["wall_s"]}
+            out[key] = {"value": max(r["value"], prior), "method": how, "cost_s": r["wall_s"]}
     return out
 
 
-def range_warnings(params) -> list[str]:
-    """Warnings for a setting outside its range (stubby stack on tm1d, coarse fe2d mesh)."""
-    out = []
+def range_warnings(params, estimates: dict) -> list[str]:
+    """A setting out of its range: tm1d on a stubby stack, an fe2d mesh too coarse."""
+    v = estimates.get("f_r_hz", {}).get("value", 0.0)
+    if not v > STUBBY:
+        return []
     if params.fidelity == "tm1d":
-        v = tm1d_indicator(params)["f_r_hz"]
-        if v > STUBBY:
-            out.append(f"tm1d: the 1D assumption does not hold for this stack (2D indicator "
-                       f"{v:.2%} > {STUBBY:.0%}: shoulders, bore, lateral inertia); use "
-                       "transducer.fidelity = \"fe2d\" for f_r and the tip amplitude")
-    return out
+        return [f"tm1d: the 1D assumption does not hold for this stack (2D indicator of f_r "
+                f"{v:.2%} > {STUBBY:.0%}: shoulders, ring bore, lateral inertia); use "
+                "transducer.fidelity = \"fe2d\" for f_r and the tip amplitude"]
+    return [f"fe2d: mesh too coarse (h = {params.fe.mesh_size * 1e3:g} mm, "
+            f"P{params.fe.element_order}): estimated discretisation error of f_r {v:.2%} > "
+            f"{STUBBY:.0%}; refine transducer.fe.mesh_size"]
 
 
 def options(params, table: dict) -> list[dict]:
