@@ -40,6 +40,10 @@ def _common(p: argparse.ArgumentParser, *, stage_flags: bool = True) -> None:
                        help="recompute every stage instead of reusing cached results")
         p.add_argument("--no-report", dest="report", action="store_false",
                        help="skip report.html/report.pdf at the end of the run")
+        p.add_argument("--accuracy", type=float, metavar="TOL",
+                       help="before the run each stage picks the cheapest setting whose estimated "
+                            "relative error on its key figures is <= TOL (e.g. 0.01); overrides "
+                            "run.accuracy")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -134,11 +138,15 @@ def _print_summary(outcome, echo=print) -> None:
         tag = " (cached)" if run_.cached else ""
         echo(f"{name}{tag}: {s.get('fidelity', s.get('method', ''))}, {run_.wall_s:.3g} s")
         for k, v in s.items():
-            if k in ("warnings", "wall_s", "cached", "coupled_to", "fidelity", "method") or \
+            if k in ("warnings", "wall_s", "cached", "coupled_to", "fidelity", "method",
+                     "error_estimates") or \
                     isinstance(v, (list, tuple)) or (isinstance(v, dict) and (
                         len(v) > 6 or any(isinstance(x, (list, tuple, dict)) for x in v.values()))):
                 continue
             echo(f"    {k:28s} {_fmt_value(v)}")
+        for k, e in (s.get("error_estimates") or {}).items():
+            if isinstance(e, dict) and "value" in e:
+                echo(f"    error of {k:19s} {e['value']:.2g}  ({str(e.get('method', ''))[:70]})")
         for w in s.get("warnings", []) or []:
             echo(f"    warning: {w}")
 
@@ -167,8 +175,10 @@ def _cmd_run(args, stages, only=None) -> int:
         config = Config(sections={**config.sections, "transducer": tuned.params})
     if not args.quiet:
         print(f"stages available: {', '.join(stages)}")
+    if getattr(args, "accuracy", None) is not None and not (0 < args.accuracy <= 1):
+        raise ConfigError(f"--accuracy {args.accuracy}: allowed: 0 < TOL <= 1 (relative error)")
     outcome = run(config, stages, folder, only=only, force=args.force, quiet=args.quiet,
-                  use_cache=args.cache, command=sys.argv)
+                  use_cache=args.cache, command=sys.argv, accuracy=getattr(args, "accuracy", None))
     if not args.quiet:
         _print_summary(outcome)
     if args.report:

@@ -60,7 +60,18 @@ class Targets:
         "ge": 0.0, "le": 1.0, "doc": "minimum chip removal fraction K_re at t_end"})
 
 
-TOP_SECTIONS: dict[str, type] = {"design": Design, "targets": Targets}
+@dataclass(frozen=True)
+class Run:
+    """How ``rpud run`` chooses the stages' settings (the ``run`` section)."""
+
+    accuracy: float = field(default=0.0, metadata={
+        "ge": 0.0, "le": 1.0,
+        "doc": "0 = run the settings as configured; > 0 = before the run each stage picks the "
+               "cheapest fidelity/knob setting whose estimated relative error on its key figures "
+               "is within this (rpud/accuracy.py; the same as --accuracy)"})
+
+
+TOP_SECTIONS: dict[str, type] = {"design": Design, "targets": Targets, "run": Run}
 
 
 # --------------------------------------------------------------------------- dataclass <-> dict

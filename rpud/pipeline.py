@@ -203,11 +203,22 @@ def _setup_log(folder: Path) -> logging.Handler:
 
 def run(config: Config, stages: dict[str, Stage], folder: Path, *, only: list[str] | None = None,
         force: bool = False, quiet: bool = False, use_cache: bool = True,
-        command: list[str] | None = None, echo=print) -> RunOutcome:
+        command: list[str] | None = None, echo=print, accuracy: float | None = None) -> RunOutcome:
     """Run the pipeline into ``folder``; see the module docstring for what it writes.
-    Everything :func:`check_run` refuses is refused before the folder is made."""
+    Everything :func:`check_run` refuses is refused before the folder is made.
+    ``accuracy`` (default: the config's ``run.accuracy``; 0 = off): each stage's setting is
+    chosen first by :func:`rpud.accuracy.choose` and the choice goes into the summary."""
     folder = Path(folder)
     names = check_run(config, stages, folder, only, force)
+    tol = accuracy if accuracy is not None else getattr(config.sections.get("run"), "accuracy", 0.0)
+    choice = None
+    if tol:
+        from .accuracy import choose, lines
+        config, choice = choose(config, stages, names, tol)
+        preflight(config, stages, names)
+        if not quiet:
+            for line in lines(choice):
+                echo(line)
     prepare_folder(folder, force)
     handler = _setup_log(folder)
     t_start = time.perf_counter()
@@ -216,11 +227,17 @@ def run(config: Config, stages: dict[str, Stage], folder: Path, *, only: list[st
     try:
         atomic_write_text(folder / "config.toml", config.to_toml())
         log.info("rpud %s; stages available: %s; running: %s", __version__, ", ".join(stages), ", ".join(names))
+        if choice is not None:
+            from .accuracy import lines
+            for line in lines(choice):
+                log.info("%s", line)
         for name in names:
             done[name] = _run_stage(stages[name], config, done, folder, quiet=quiet,
                                     use_cache=use_cache, echo=echo)
         summary = _summary(config, stages, done, command, started, time.perf_counter() - t_start,
                            folder)
+        if choice is not None:
+            summary["accuracy"] = choice
         atomic_write_json(folder / "summary.json", summary)
         log.info("finished in %.2f s", time.perf_counter() - t_start)
         return RunOutcome(folder, summary, done)
@@ -328,9 +345,18 @@ def _summary(config: Config, stages: dict[str, Stage], done: dict[str, StageRun]
         s["cached"] = r.cached
         s["coupled_to"] = list(stages[name].needs(config.sections[name]))
         s["files"] = [_relative(f, folder) for f in r.files]
+        est, warns = accuracy_estimates(name, config.sections[name], r.result)
+        s["error_estimates"] = est
+        s["warnings"] = list(s.get("warnings", []) or []) + warns
         out[name] = s
         out["warnings"].extend(f"{name}: {w}" for w in s.get("warnings", []) or [])
     return out
+
+
+def accuracy_estimates(name: str, params: Any, result: Any) -> tuple[dict, list]:
+    """The stage's error estimates and range warnings (rpud/accuracy.py)."""
+    from .accuracy import estimates
+    return estimates(name, params, result)
 
 
 def resume(stage: Stage, checkpoint: Path, folder: Path, *, force: bool = False,

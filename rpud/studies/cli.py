@@ -37,6 +37,9 @@ def add_parsers(subparsers) -> None:
                         help="override one key of the base config (repeatable)")
         sp.add_argument("--out", type=Path, help="study folder (default ./studies/<study>-<date-time>)")
         sp.add_argument("--seeds", type=int, help="packing seeds per case (default 3)")
+        sp.add_argument("--accuracy", type=float, metavar="TOL",
+                        help="each case's stages pick the cheapest setting within this relative "
+                             "error (= --set run.accuracy=TOL; rpud/accuracy.py)")
         sp.add_argument("--executor", choices=("local", "dask"), help="where cases run (default local)")
         sp.add_argument("--scheduler", metavar="ADDR", help="dask scheduler address (tcp://host:8786)")
         sp.add_argument("--workers", type=int, help="worker processes (default: the cores)")
@@ -94,7 +97,9 @@ def dispatch(args) -> int | None:
         check_folder(out)
         mod = _module(args.study)
         mod.check_args(seeds, levels or None)
-        runner = PipelineRunner(file=None, preset=args.preset, sets=tuple(args.sets), data=data)
+        sets = tuple(args.sets) + ((f"run.accuracy={args.accuracy!r}",)
+                                   if getattr(args, "accuracy", None) is not None else ())
+        runner = PipelineRunner(file=None, preset=args.preset, sets=sets, data=data)
         from .cases import Case
         try:                                                # fail before any folder exists
             config, stages = runner.config(Case.make("reference", F.factor_overrides({}), 1))
