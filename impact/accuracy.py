@@ -23,6 +23,8 @@ import math
 import numpy as np
 
 KEYS = ("impact_rate_hz", "energy_per_hit_j")
+MARGIN = 1.25
+"""Safety factor on the measured single-hit errors (:func:`penalty_hit_error`)."""
 
 
 def contact_ratio(params) -> float:
@@ -40,17 +42,22 @@ def contact_ratio(params) -> float:
 def penalty_hit_error(ratio: float, table: dict) -> float:
     """Error of one penalty hit at dt / t_c = ``ratio`` from the measured breakdown rows
     ``[[dt/t_c, rel error], ...]``: the upper envelope - the largest error measured at any
-    ratio up to the first measured ratio >= ``ratio`` (the breakdown is not monotone: at
-    t_c/2 a hit was 197 % off, at t_c/1.5 95 %); beyond the coarsest, at least 100 %."""
+    ratio up to the first measured ratio >= ``ratio`` inside the converged band (errors within 2x
+    the small-dt floor), times :data:`MARGIN` (the small-dt floor, ~1.5e-3,
+    is the damping fit of the restitution, and it varies by a few % from step to step); beyond
+    the band the largest error measured, at least 100 % (not resolved)."""
     rows = sorted((float(a), abs(float(e))) for a, e in table.get("penalty_hit", []))
     if not rows:
         return math.nan
     xs = np.array([r[0] for r in rows])
     ys = np.array([r[1] for r in rows])
-    if ratio > xs[-1]:
+    ok = int(np.nonzero(np.cumprod(ys <= 2.0 * ys[0]))[0][-1])   # end of the converged band
+    if ratio > xs[ok] * (1 + 1e-12):
+        # beyond the converged band the breakdown is erratic (measured 0.9 % at t_c/3, 4.6 % at
+        # t_c/3.3, 197 % at t_c/2): not resolved
         return float(max(ys.max(), 1.0))
     up = int(np.searchsorted(xs, ratio * (1 - 1e-12)))
-    return float(ys[: up + 1].max())
+    return float(MARGIN * ys[: up + 1].max())
 
 
 def stat_err_at(window_s: float, table: dict) -> dict:
