@@ -264,6 +264,8 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
 
     parts.append(_tradeoff_section(run_dir, figures, summary))
     parts.append(_stability_section(run_dir))
+    from .accuracy import accuracy_section
+    parts.append(accuracy_section(summary))
     parts.append("<h2 id='assumptions'>Assumptions and sources</h2>")
     if cfg is not None:
         rows = [[f"<code>{_breakable(a['key'])}</code>", _fmt(a["value"]), html.escape(a["unit"]),
