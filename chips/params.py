@@ -343,6 +343,41 @@ class Repose(ChipSizes):
                              f"{self.d_max} m")
 
 
+#: crushing rules of the chips (chips/crushing.py)
+CRUSH_RULES = ("off", "strength")
+
+
+@dataclass(frozen=True)
+class Crushing:
+    """Config section `chips.crushing`: the crushing rule of the chips (chips/crushing.py: which
+    contact state is judged by overlap, impact energy or force, the formulas and their sources).
+    A crushed chip becomes fines: removed from the flow, its mass kept in the ledger."""
+
+    rule: str = param("off", "", "crushing rule: \"strength\" = a chip breaks where a chip of "
+                      "the real stiffness would (pinch by overlap, collision by impact energy, "
+                      "load by force; chips/crushing.py); \"off\" = chips never break",
+                      choices=CRUSH_RULES)
+    strength: float = param(10e6, "Pa", "characteristic particle tensile strength sigma_0 = "
+                            "F_c / d^2 at the reference size d_ref (basalt, Brazilian tensile "
+                            "strength of intact rock)", "Lama & Vutukuri 1978 (basalt 6-29 MPa); "
+                            "chips/crushing.py", gt=0.0, le=1e10)
+    d_ref: float = param(50e-3, "m", "reference size of `strength` (the rock specimen)",
+                         "Lama & Vutukuri 1978; chips/crushing.py", gt=0.0, le=10.0)
+    weibull_modulus: float = param(5.0, "1", "Weibull modulus m of the particle strength: "
+                                   "sigma_0(d) = strength (d / d_ref)^(-3/m)",
+                                   "McDowell & Amon 2000 (m 3-10 for natural grains)",
+                                   gt=0.5, le=100.0)
+    youngs_modulus: float = param(2 * 3e10 * 1.3, "Pa", "Young's modulus of the real chip "
+                                  "(G 3e10 Pa, the chip's Poisson ratio): the stiffness a chip of "
+                                  "real rock has (the simulated chip's is reduced, chips.chip)",
+                                  "DESIGN.md s6; issue 16", gt=0.0, le=1e13)
+    interval: int = param(10, "1", "steps between two pinch/load checks (collisions are "
+                          "checked every step)", ge=1, le=10 ** 6)
+
+    def __post_init__(self):
+        check(self)
+
+
 @dataclass(frozen=True)
 class Params:
     """Config section `chips`."""
@@ -392,6 +427,7 @@ class Params:
     auger: Auger = _sec(Auger, "the reference auger (transport scene)")
     transport: Transport = _sec(Transport, "scene transport (auger in its borehole, K_re)")
     repose: Repose = _sec(Repose, "scene repose (heap, angle of repose, calibration)")
+    crushing: Crushing = _sec(Crushing, "crushing rule of the chips (chips/crushing.py)")
 
     def __post_init__(self):
         check(self)

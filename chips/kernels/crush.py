@@ -1,0 +1,174 @@
+"""Kernels of the crushing rule (chips/crushing.py has the rule, its formulas and sources): scans
+of the contacts of every sphere - pairs of the neighbour list, static walls of the wall list,
+the auger - that give, per sphere,
+
+    pinch[i]  = max over contacts c of delta_c / delta_crush(i, c)   (real crushing overlap)
+    load[i]   = max over contacts c of F_el,c / F_crush(i)           (elastic Hertz force, the
+                                                                      simulated stiffness)
+    hit[i]    = max over contacts c that began within this step of
+                (1/2 m*_c v_n,c^2) / U_crush(i, c)                   (impact energy)
+
+with delta_crush(i, c) = (3 F_crush(i) / (4 E*_real,c sqrt(R*_c)))^(2/3) and U_crush = 2/5 F_crush
+delta_crush (`crushing_overlap` below, the one place of these two formulas; chips/crushing.py
+cites them); and the connected components of the touching contacts (union-find) with, for each
+sphere, whether its component touches a moving surface (the tool, a plane with a velocity, a
+spinning cylinder) and a static one: the pinch of the rule.
+
+Contact geometry and conventions as in `contact` and `walls` (e_n from the partner to i,
+v_n = (v_i - v_partner).e_n < 0 approaching). A contact "began within this step" when it is
+approaching and its overlap is at most |v_n| dt: the relative speed at that instant is the
+impact speed (no force has acted yet)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._jit import njit
+from . import auger as A
+from .walls import wall_geometry
+
+#: surface touch bits of a component
+TOUCH_STATIC = 1
+TOUCH_MOVING = 2
+
+
+@njit
+def crushing_overlap(f_crush, r_eff, e_star):
+    """Hertz overlap at the force f_crush: delta = (3 F / (4 E* sqrt(R*)))^(2/3)."""
+    return (0.75 * f_crush / (e_star * math.sqrt(r_eff))) ** (2.0 / 3.0)
+
+
+@njit
+def _pinch_load_hit(delta, vn, r_eff, m_eff, e_real, e_sim, fc, new):
+    """(pinch, load, hit) ratios of one contact for a sphere of crushing force fc."""
+    dc = crushing_overlap(fc, r_eff, e_real)
+    pinch = delta / dc
+    load = (4.0 / 3.0) * e_sim * math.sqrt(r_eff) * delta ** 1.5 / fc
+    hit = 0.0
+    if new:
+        hit = 0.5 * m_eff * vn * vn / (0.4 * fc * dc)
+    return pinch, load, hit
+
+
+@njit
+def _find(parent, i):
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@njit
+def _union(parent, a, b):
+    ra = _find(parent, a)
+    rb = _find(parent, b)
+    if ra != rb:
+        if ra < rb:
+            parent[rb] = ra
+        else:
+            parent[ra] = rb
+
+
+@njit
+def _new(delta, vn, dt):
+    return vn < 0.0 and delta <= -vn * dt
+
+
+@njit
+def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr, ptab, ereal,
+                  fc, dt, pinch, load, hit, touch, parent):
+    """Pairs and static walls of every sphere: pinch, load and hit ratios (max into the arrays),
+    the union-find `parent` of touching pairs (initialised by the caller to arange(n)) and the
+    surface bits `touch` per sphere (TOUCH_STATIC / TOUCH_MOVING); with an empty `parent`
+    (size 0) only the hit ratios of the contacts that began within this step (the per-step
+    collision scan: it skips every other contact after its overlap and normal speed)."""
+    full = parent.shape[0] > 0
+    n = x.shape[0]
+    npl = planes.shape[0]
+    for i in range(n):
+        for k in range(rowptr[i], rowptr[i + 1]):
+            j = nbr[k]
+            dx = x[i, 0] - x[j, 0]
+            dy = x[i, 1] - x[j, 1]
+            dz = x[i, 2] - x[j, 2]
+            d = math.sqrt(dx * dx + dy * dy + dz * dz)
+            delta = r[i] + r[j] - d
+            if delta <= 0.0 or d == 0.0:
+                continue
+            vn = ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy
+                  + (v[i, 2] - v[j, 2]) * dz) / d
+            new = _new(delta, vn, dt)
+            if not (full or new):
+                continue
+            r_eff = r[i] * r[j] / (r[i] + r[j])
+            m_eff = m[i] * m[j] / (m[i] + m[j])
+            a = mat[i]
+            b = mat[j]
+            for s in range(2):
+                p = i if s == 0 else j
+                pq, lq, hq = _pinch_load_hit(delta, vn, r_eff, m_eff, ereal[a, b], ptab[a, b, 0],
+                                             fc[p], new)
+                hit[p] = max(hit[p], hq)
+                if full:
+                    pinch[p] = max(pinch[p], pq)
+                    load[p] = max(load[p], lq)
+            if full:
+                _union(parent, i, j)
+        for k in range(wrowptr[i], wrowptr[i + 1]):
+            wi = wnbr[k]
+            delta, enx, eny, enz, vwx, vwy, vwz, wwz, wm = wall_geometry(
+                planes, cylinders, wi, x[i, 0], x[i, 1], x[i, 2], r[i])
+            if delta <= 0.0:
+                continue
+            vn = (v[i, 0] - vwx) * enx + (v[i, 1] - vwy) * eny + (v[i, 2] - vwz) * enz
+            new = _new(delta, vn, dt)
+            if not (full or new):
+                continue
+            a = mat[i]
+            pq, lq, hq = _pinch_load_hit(delta, vn, r[i], m[i], ereal[a, wm], ptab[a, wm, 0],
+                                         fc[i], new)
+            hit[i] = max(hit[i], hq)
+            if not full:
+                continue
+            pinch[i] = max(pinch[i], pq)
+            load[i] = max(load[i], lq)
+            if wi < npl:
+                moving = (planes[wi, 6] != 0.0 or planes[wi, 7] != 0.0
+                          or planes[wi, 8] != 0.0)
+            else:
+                moving = wwz != 0.0
+            touch[i] |= TOUCH_MOVING if moving else TOUCH_STATIC
+
+
+@njit
+def scan_tool(x, r, mat, cand, g, phi, ztool, wmat, ptab, ereal, fc, scratch, pinch, load,
+              touch):
+    """The auger's contacts of the candidate spheres: pinch and load ratios, TOUCH_MOVING."""
+    for q in range(cand.shape[0]):
+        i = cand[q]
+        xt, yt, zt = A.world_to_tool(x[i, 0], x[i, 1], x[i, 2], phi, ztool)
+        nc = A.auger_contacts(xt, yt, zt, r[i], g, scratch)
+        a = mat[i]
+        for c in range(nc):
+            delta = scratch[c, 0]
+            if delta <= 0.0:
+                continue
+            pq, lq, hq = _pinch_load_hit(delta, 0.0, r[i], 1.0, ereal[a, wmat],
+                                         ptab[a, wmat, 0], fc[i], False)
+            pinch[i] = max(pinch[i], pq)
+            load[i] = max(load[i], lq)
+            touch[i] |= TOUCH_MOVING
+
+
+@njit
+def pinched(parent, touch, out):
+    """out[i] = 1 when the component of sphere i touches a moving and a static surface."""
+    n = parent.shape[0]
+    comp = np.zeros(n, dtype=np.int64)
+    for i in range(n):
+        root = _find(parent, i)
+        comp[root] |= touch[i]
+    both = TOUCH_STATIC | TOUCH_MOVING
+    for i in range(n):
+        out[i] = 1 if comp[_find(parent, i)] & both == both else 0

@@ -1,0 +1,173 @@
+"""The crushing rule (chips/crushing.py) against its closed forms, each at two stiffness
+reductions of the chip (G = 1e7 Pa, the reference, and 1e8 Pa) with the same outcome: a sphere
+between two rigid plates closing slowly breaks at the real crushing overlap; a sphere under a
+slowly rising dead load at the crushing force; a sphere hitting a wall above, and only above,
+the breakage speed; a bed resting under lunar gravity never breaks."""
+import math
+
+import numpy as np
+import pytest
+
+from chips.crushing import (CAUSES, CrushRule, breakage_speed, crushing_force,
+                            crushing_overlap, real_materials)
+from chips.engine import Watchdog
+from chips.materials import Material, effective_youngs_modulus
+from chips.params import Crushing
+from chips.timestep import hertz_contact_time
+
+from chips_helpers import make_sim, plane
+
+R = 0.25e-3
+#: the reference chip's shear modulus and one ten times stiffer
+G_RED = [1e7, 1e8]
+
+
+def chip(g):
+    return Material(density=2900.0, youngs_modulus=2 * g * 1.3, poisson_ratio=0.3)
+
+
+class Recorder:
+    """on_crush of the tests: the first crush (time, cause, the sphere's state)."""
+
+    def __init__(self):
+        self.events = []
+
+    def __call__(self, sim, idx, cause):
+        self.events.append((sim.time, cause, idx.copy()))
+
+
+def attach(sim, mat, sec, tool=None):
+    rec = Recorder()
+    rule = CrushRule(sec, sim.by_id("r"), real_materials([mat], mat, sec.youngs_modulus), rec,
+                     tool=tool)
+    sim.sinks.insert(0, rule)
+    return rule, rec
+
+
+def run_until(sim, rule, rec, nmax, chunk=200):
+    done = 0
+    while done < nmax and not rec.events:
+        sim.run(chunk, observers=[rule])
+        done += chunk
+    return rec.events[0] if rec.events else None
+
+
+class Plate:
+    """A tool that moves plane 1 down at speed v (its velocity column says so)."""
+
+    def __init__(self, sim, z0, v):
+        self.planes, self.z0, self.v = sim.planes, z0, v
+        self.planes[1, 8] = -v
+
+    def advance(self, t):
+        self.planes[1, 2] = self.z0 - self.v * t
+
+    def rebuild(self, sim, perm):
+        pass
+
+    def add_forces(self, sim):
+        pass
+
+    def memory_bytes(self):
+        return 0
+
+
+class DeadLoad:
+    """A hook adding the force -rate t e_z to sphere 0."""
+
+    def __init__(self, rate):
+        self.rate = rate
+
+    def rebuild(self, sim, perm):
+        pass
+
+    def add_forces(self, sim):
+        sim.f[0, 2] -= self.rate * sim.time
+
+    def memory_bytes(self):
+        return 0
+
+
+@pytest.mark.parametrize("g", G_RED)
+def test_pinch_between_plates_breaks_at_real_crushing_overlap(g):
+    sec = Crushing(rule="strength", interval=1)
+    mat = chip(g)
+    e_real = effective_youngs_modulus(*real_materials([mat, mat], mat, sec.youngs_modulus))
+    fc = float(crushing_force(2 * R, sec))
+    dc = crushing_overlap(fc, R, e_real)
+    v = 0.01
+    sim = make_sim([[0, 0, R]], material=mat, dt=5e-7, e=0.5,
+                   planes=[plane((0, 0, 0), (0, 0, 1)), plane((0, 0, 2 * R), (0, 0, -1))])
+    sim.tool = Plate(sim, 2 * R, v)
+    rule, rec = attach(sim, mat, sec)
+    ev = run_until(sim, rule, rec, int(4 * dc / v / sim.dt))
+    assert ev is not None and ev[1] == "pinch"
+    closure = v * ev[0]                  # both contacts alike: each overlaps closure / 2
+    assert closure / 2 == pytest.approx(dc, rel=0.02)
+    # the simulated force there is far below the crushing force: a force rule never fires
+    f_sim = 4 / 3 * effective_youngs_modulus(mat, mat) * \
+        math.sqrt(R) * (closure / 2) ** 1.5
+    assert f_sim < 0.01 * fc
+
+
+@pytest.mark.parametrize("g", G_RED)
+def test_dead_load_breaks_at_crushing_force(g):
+    sec = Crushing(rule="strength", strength=1e4, interval=1)   # F_c within Hertz range
+    mat = chip(g)
+    fc = float(crushing_force(2 * R, sec))
+    T = 5e-3                                                   # the load reaches 2 F_c at T
+    sim = make_sim([[0, 0, R]], material=mat, dt=5e-7, e=0.5,
+                   planes=[plane((0, 0, 0), (0, 0, 1))], watchdog=Watchdog(energy_scale=1.0))
+    sim.bonds = [DeadLoad(2 * fc / T)]
+    rule, rec = attach(sim, mat, sec)
+    ev = run_until(sim, rule, rec, int(T / sim.dt))
+    assert ev is not None and ev[1] == "load"
+    assert 2 * fc * ev[0] / T == pytest.approx(fc, rel=0.02)
+
+
+@pytest.mark.parametrize("g", G_RED)
+@pytest.mark.parametrize("ratio", [0.9, 1.1])
+def test_collision_breaks_above_breakage_speed_only(g, ratio):
+    sec = Crushing(rule="strength", strength=1e5)              # v_b ~ 1 m/s
+    mat = chip(g)
+    e_real = effective_youngs_modulus(*real_materials([mat, mat], mat, sec.youngs_modulus))
+    fc = float(crushing_force(2 * R, sec))
+    m = mat.density * 4 / 3 * math.pi * R ** 3
+    vb = breakage_speed(fc, R, e_real, m)
+    v0 = ratio * vb
+    tc = hertz_contact_time(m, R, effective_youngs_modulus(mat, mat), v0)
+    sim = make_sim([[0, 0, R + 1e-7]], material=mat, dt=tc / 100, v=[[0, 0, -v0]], watchdog=Watchdog(energy_scale=1.0),
+                   planes=[plane((0, 0, 0), (0, 0, 1))])
+    rule, rec = attach(sim, mat, sec)
+    ev = run_until(sim, rule, rec, 300, chunk=50)
+    if ratio > 1:
+        assert ev is not None and ev[1] == "collision"
+    else:
+        assert ev is None
+        assert sim.by_id("v")[0, 2] > 0                        # it bounced off
+        assert 0.8 < rule.peak["collision"] < 1.0               # (0.9)^2 = 0.81
+
+
+@pytest.mark.parametrize("g", G_RED)
+def test_bed_under_lunar_gravity_never_breaks(g):
+    sec = Crushing(rule="strength")
+    mat = chip(g)
+    n = 3
+    x = np.array([[(2 * i + 1) * R * 1.001, (2 * j + 1) * R * 1.001, (2 * k + 1) * R * 1.001]
+                  for i in range(n) for j in range(n) for k in range(n)])   # k inner
+    x[:, :2] += 0.05 * R * (np.arange(len(x)) % n % 2)[:, None]  # alternate layers shifted
+    L = 2 * n * R * 1.1
+    planes = [plane((0, 0, 0), (0, 0, 1)), plane((0, 0, 0), (1, 0, 0)),
+              plane((0, 0, 0), (0, 1, 0)), plane((L, 0, 0), (-1, 0, 0)),
+              plane((0, L, 0), (0, -1, 0))]
+    tc = hertz_contact_time(mat.density * 4 / 3 * math.pi * R ** 3 / 2, R / 2,
+                            effective_youngs_modulus(mat, mat), 0.1)
+    sim = make_sim(x, material=mat, dt=tc / 20, planes=planes, gravity=(0, 0, -1.63), e=0.5)
+    rule, rec = attach(sim, mat, sec)
+    run_until(sim, rule, rec, int(0.03 / sim.dt), chunk=2000)
+    assert not rec.events
+    q = rule.ratios(sim)
+    # even judged as a pinch, the overlaps of the bed's weight stay far below delta_c
+    assert q["pinch"].max() < 0.05
+    assert q["load"].max() < 1e-4
+    assert set(rule.peak) == set(CAUSES)
