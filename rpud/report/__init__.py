@@ -246,6 +246,7 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
                 and not isinstance(x, list)
                 and not (isinstance(x, dict) and any(isinstance(v, (list, dict)) for v in x.values()))]
         parts.append(_table(["key figure", "value", "unit"], rows, "kv"))
+        parts.append(_crushing_table(s))
         shown = []
         for rel in s.get("files", []):
             p = run_dir / rel
@@ -278,6 +279,27 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
            f"<title>rpud report - {html.escape(str(summary.get('design', '')))}</title>"
            f"<style>{CSS}</style></head><body>{''.join(parts)}</body></html>")
     return doc, figures
+
+
+def _crushing_table(s: dict) -> str:
+    """The chips stage's crushed chips and fines by cause (chips.crushing), K_re of the initial
+    charge and of the intact chips; empty for other stages."""
+    by = s.get("crushed_by_cause")
+    if not isinstance(by, dict):
+        return ""
+    total = float(s.get("charge_mass_kg") or 0.0)
+    rows = [[html.escape(c), _fmt(int(v.get("chips", 0))), _fmt(float(v.get("mass_kg", 0.0))),
+             _fmt(float(v.get("mass_kg", 0.0)) / total if total > 0 else None)]
+            for c, v in by.items() if isinstance(v, dict)]
+    rows.append(["all (fines left in the hole)", _fmt(int(s.get("crushed", 0))),
+                 _fmt(float(s.get("crushed_mass_kg", 0.0))), _fmt(s.get("fines_fraction"))])
+    k = (f"<p>Crushing rule <b>{html.escape(str(s.get('crushing_rule', '')))}</b>: K_re of the "
+         f"initial charge {_fmt(s.get('K_re_charge_final', s.get('K_re_final')))}, of the intact "
+         f"chips {_fmt(s.get('K_re_intact_final'))}; largest overlap "
+         f"{_fmt(s.get('max_overlap_ratio'))} of the radius, fastest chip "
+         f"{_fmt(s.get('v_max_m_s'))} m/s.</p>")
+    return "<h3>Crushed chips (fines) by cause</h3>" + k + _table(
+        ["cause", "chips", "mass (kg)", "fraction of the charge"], rows, "kv")
 
 
 def _stage_order(names) -> list[str]:

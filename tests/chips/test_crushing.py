@@ -171,3 +171,35 @@ def test_bed_under_lunar_gravity_never_breaks(g):
     assert q["pinch"].max() < 0.05
     assert q["load"].max() < 1e-4
     assert set(rule.peak) == set(CAUSES)
+
+
+@pytest.mark.parametrize("fidelity", ["spheres", "bonded"])
+def test_transport_pinch_under_tool_end_is_crushed_into_fines(fidelity):
+    # the tool end comes down to 0.05 mm above the bottom onto 0.6 mm chips (the closed-form
+    # pinch of test_transport_resume's geometric rule): with the strength rule the chips under
+    # it break by pinch (spheres) at the real crushing overlap (5 % of the radius, plus at most one
+    # check's tool travel), become fines (left below z_d, by cause), the mass balance closes
+    import chips
+    from chips.scenes import transport as T
+    d, c = 0.6e-3, 0.05e-3
+    motion = chips.ToolMotion(0.6e-3, 100.0, 0.0)
+    p = chips.Params(threads=1, seed=7, crushing=Crushing(rule="strength"))
+    sec = T.Transport(h_bed=1.5e-3, psd="mono", d_min=d, d_max=d, t_end=0.01, sample_dt=1e-3,
+                      n_tracked=0, clearance=c, frame_dt=0.0, fidelity=fidelity)
+    o = T.run(p, sec, T.Auger(), 1.63, motion)
+    s = o["summary"]
+    by = s["crushed_by_cause"]
+    if fidelity == "spheres":      # (the bonded agglomerates of this bed settle beside it)
+        assert s["crushed"] >= 1 and by["pinch"]["chips"] >= 1
+    assert sum(v["chips"] for v in by.values()) == s["crushed"]
+    assert sum(v["mass_kg"] for v in by.values()) == pytest.approx(s["crushed_mass_kg"])
+    r = (d / 2) if fidelity == "spheres" else (d / 2) * 0.69
+    e_real = effective_youngs_modulus(*real_materials([p.chip] * 2, p.chip,
+                                                      p.crushing.youngs_modulus))
+    dc = crushing_overlap(float(crushing_force(2 * r, p.crushing)), r / 2, e_real)
+    travel = 0.6e-3 * 2 * np.pi * 100.0 * p.crushing.interval * s["dt_s"]
+    assert s["max_overlap_ratio"] <= (dc + travel) / r * 1.5
+    assert s["max_overlap_ratio"] < 0.25
+    bal = s["mass_balance"]
+    assert bal["left_below_kg"] == pytest.approx(s["crushed_mass_kg"], rel=1e-12)
+    assert s["K_re_intact_final"] >= s["K_re_final"]

@@ -32,6 +32,8 @@ class Sampler:
         self.leaks = 0
         self.crushed = 0
         self.crushed_kg = 0.0
+        self.crushed_by = {}                 # cause -> [chips, kg] (chips.crushing.CAUSES)
+        self.crush_log = []                  # [t, body, cause, z, rho] of every crushed body
         self.slot = 0
         self.pitch = fid.park_pitch * fid.sec.d_max
         self.park_z = self.world.z_top + 4 * fid.sec.d_max
@@ -69,12 +71,23 @@ class Sampler:
             self.park(sim, both)
         return x
 
-    def crush(self, sim, bodies):
-        """The crushing rule (Transport.crush_overlap): the bodies are crushed - recorded as
-        having left below z_d (fines stay in the hole), parked."""
+    def crush(self, sim, bodies, cause="overlap"):
+        """A crushing rule (chips.crushing, or the geometric Transport.crush_overlap): the
+        bodies not yet parked are crushed - fines: recorded as having left below z_d (they stay
+        in the hole), counted by cause, parked."""
+        bodies = bodies[~self.fid.parked(sim)[bodies]]
+        if not bodies.size:
+            return
+        x = self.fid.positions(sim)[bodies]
+        self.crush_log.extend([float(sim.time), int(b), cause, float(p[2]),
+                               float(math.hypot(p[0], p[1]))] for b, p in zip(bodies, x))
         self.ledger.record_exit(sim.time, bodies, np.full(bodies.size, self.ledger.z_d - 1.0))
+        kg = float(self.ledger.mass[bodies].sum())
         self.crushed += int(bodies.size)
-        self.crushed_kg += float(self.ledger.mass[bodies].sum())
+        self.crushed_kg += kg
+        c = self.crushed_by.setdefault(cause, [0, 0.0])
+        c[0] += int(bodies.size)
+        c[1] += kg
         self.park(sim, bodies)
 
     def __call__(self, sim):
@@ -98,7 +111,9 @@ class Sampler:
         arrays.update(ledger_left=self.ledger.left, ledger_t_left=self.ledger.t_left,
                       ledger_z_left=self.ledger.z_left)
         return arrays, {"leaks": self.leaks, "slot": self.slot, "crushed": self.crushed,
-                        "crushed_kg": self.crushed_kg}
+                        "crushed_kg": self.crushed_kg,
+                        "crushed_by": {k: list(v) for k, v in self.crushed_by.items()},
+                        "crush_log": [list(e) for e in self.crush_log]}
 
     def restore(self, arrays, meta):
         for k in self.SERIES:
@@ -112,6 +127,9 @@ class Sampler:
         self.leaks, self.slot = int(meta["leaks"]), int(meta["slot"])
         self.crushed = int(meta.get("crushed", 0))
         self.crushed_kg = float(meta.get("crushed_kg", 0.0))
+        self.crushed_by = {k: [int(v[0]), float(v[1])]
+                           for k, v in meta.get("crushed_by", {}).items()}
+        self.crush_log = [list(e) for e in meta.get("crush_log", [])]
 
 
 def fastest(v, live) -> tuple[float, int]:

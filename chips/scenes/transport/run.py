@@ -12,6 +12,7 @@ import numpy as np
 from rpud.fields import from_dict, to_dict
 
 from ... import checkpoint
+from ... import crushing as CR
 from ... import metrics as M
 from ...engine import BlowUpError
 from ...kernels import auger as KA
@@ -61,10 +62,19 @@ class Run:
         self.frames = None
         self.speed = SpeedMonitor(params.watchdog_interval, fid.live_spheres, world.r_hole,
                                   speed_rec, self.crush, sec.crush_overlap)
+        self.rule = None
+        if params.crushing.rule == "strength":
+            self.rule = CR.CrushRule(
+                params.crushing, sim.by_id("r"),
+                CR.real_materials(world.materials, params.chip, params.crushing.youngs_modulus),
+                self.crush, tool=aug, live=fid.live_spheres)
+            sim.sinks.insert(0, self.rule)   # the step's collision scan, before the sink
 
     # -- running
     def observers(self):
         obs = [self.sampler, self.speed]
+        if self.rule is not None:
+            obs.insert(0, self.rule)
         if self.frames is not None:
             obs.append(self.frames)
         if self.output_dir and self.params.checkpoint_interval > 0:
@@ -79,9 +89,10 @@ class Run:
                                  self.fid.live_spheres, self.chip_of)
             self.frames(self.sim)
 
-    def crush(self, sim, idx):
-        """The crushing rule: the chips of the spheres `idx` (current order) are crushed."""
-        self.sampler.crush(sim, self.fid.crush_bodies(sim, idx))
+    def crush(self, sim, idx, cause="overlap"):
+        """A crushing rule: the chips of the spheres `idx` (current order) are crushed (fines,
+        by cause: chips.crushing.CAUSES, or "overlap" for transport.crush_overlap)."""
+        self.sampler.crush(sim, self.fid.crush_bodies(sim, idx), cause)
 
     def advance(self, progress=None):
         sim = self.sim
@@ -137,6 +148,8 @@ class Run:
         meta["speed"] = self.speed.rec
         arrays.update(self.aug.checkpoint_arrays(), chip_of=self.chip_of,
                       **self.fid.checkpoint_arrays(self.sim))
+        if self.rule is not None:
+            arrays.update(self.rule.checkpoint_arrays())
         meta["arrays"] = arrays
         return checkpoint.save(self.checkpoint_path(), self.sim.state(), meta)
 
@@ -174,6 +187,8 @@ class Run:
                   resumed_at=list(meta.get("resumed_at", [])) + [int(meta["step"])],
                   speed_rec=meta["speed"])
         run.sampler.restore(arr, meta["sampler"])
+        if run.rule is not None:
+            run.rule.restore(arr)
         run.frames = restore_frames(run, meta, fid.live_spheres)
         return run
 
@@ -209,6 +224,7 @@ class Run:
             "discharged": int(ledger.left.sum() - sampler.leaks - sampler.crushed),
             "leaked": int(sampler.leaks), "crushed": int(sampler.crushed),
             "crushed_mass_kg": self.crushed_mass(), "mass_balance": bal,
+            **self.crush_summary(float(kre[-1])),
             "dt_s": dt, "rayleigh_dt_s": lim["rayleigh_dt_s"], "hertz_dt_s": lim["hertz_dt_s"],
             "limit_dt_s": lim["limit_dt_s"], "steps": int(nsteps),
             "packing_steps": bed["settle_steps"], "packing_time_s": bed["settle_time_s"],
@@ -240,6 +256,26 @@ class Run:
     def crushed_mass(self) -> float:
         return float(self.sampler.crushed_kg)
 
+    def crush_summary(self, k_re: float) -> dict:
+        """The crushing keys of the summary: the rule, crushed chips and mass (the fines left
+        in the hole) by cause, the rule's largest ratios (1 = crushing; how close the intact
+        chips came), K_re of the initial charge (= K_re_final: fines count as not removed) and
+        of the intact chips (removed intact mass / intact mass = K_re M / (M - M_fines));
+        crush_events: [t_s, cause, z_m, rho_m] of each crushed chip (centre before parking)."""
+        total = float(self.mass.sum())
+        fines = self.crushed_mass()
+        causes = list(CR.CAUSES) + (["overlap"] if self.sec.crush_overlap > 0 else [])
+        by = {c: {"chips": int(self.sampler.crushed_by.get(c, [0, 0.0])[0]),
+                  "mass_kg": float(self.sampler.crushed_by.get(c, [0, 0.0])[1])} for c in causes}
+        out = {"crushing_rule": self.params.crushing.rule, "crushed_by_cause": by,
+               "crush_events": [[e[0], e[2], e[3], e[4]] for e in self.sampler.crush_log],
+               "fines_kg": fines, "fines_fraction": fines / total if total > 0 else 0.0,
+               "K_re_charge_final": k_re,
+               "K_re_intact_final": k_re * total / (total - fines) if total > fines else 0.0}
+        if self.rule is not None:
+            out["crush_peak_ratio"] = dict(self.rule.peak)
+        return out
+
     def tool_end_min(self) -> float:
         """Lowest height the tool end reaches (= the clearance)."""
         g = self.world.geom
@@ -268,10 +304,13 @@ class Run:
                        "crush; docs/chips_checkpoint.md, Watchdog case)")
         crush = self.sec.crush_overlap
         if self.sampler.crushed:
+            by = ", ".join(f"{c} {v[0]} ({v[1] / self.mass.sum():.3g})"
+                           for c, v in sorted(self.sampler.crushed_by.items()))
             out.append(f"{self.sampler.crushed} chips ({self.crushed_mass() / self.mass.sum():.3g}"
-                       f" of the charge mass) crushed: a contact deeper than transport."
-                       f"crush_overlap = {crush:g} of the radius (counted as fines left in the "
-                       "hole; docs/chips_checkpoint.md, Watchdog case)")
+                       f" of the charge mass) crushed - by cause, chips (mass fraction): {by}; "
+                       "counted as fines left in the hole (chips.crushing rule "
+                       f"\"{self.params.crushing.rule}\", transport.crush_overlap = {crush:g}; "
+                       "docs/chips_crushing.md)")
         if rec["ov"] > max(OVERLAP_WARN, 1.5 * crush):
             out.append(f"chip sphere {rec['ov_id']} overlapped the {rec['ov_with']} by "
                        f"{rec['ov']:.2f} of its radius at t = {rec['ov_t']:.4g} s "
