@@ -242,9 +242,10 @@ class Transport(ChipSizes):
     median: float = median_field()
     sigma_ln: float = sigma_ln_field()
     clearance: float = param(0.0, "m", "gap between the tool end and the hole bottom at the "
-                             "tool's lowest point (0 = d_max: a chip caught under the tool end is "
-                             "pushed, never crushed - rigid chips have no crushing model; with "
-                             "0.05 mm the paper clump run blew up at 0.03 s)", ge=0.0, le=0.1)
+                             "tool's lowest point (0 = d_max: no single chip is caught under the "
+                             "tool end; stacks are, and the crushing rule chips.crushing breaks "
+                             "them; without the rule, 0.05 mm blew the paper clump run up at "
+                             "0.03 s)", ge=0.0, le=0.1)
     exit_height: float = param(0.0, "m", "chips whose centre rises above this height have left "
                                "the flute (0 = top of the flight at rest)", ge=0.0, le=10.0)
     fill_factor: float = param(2.0, "1", "insertion column height / h_bed (packing)", ge=1.0,
@@ -353,7 +354,7 @@ class Crushing:
     contact state is judged by overlap, impact energy or force, the formulas and their sources).
     A crushed chip becomes fines: removed from the flow, its mass kept in the ledger."""
 
-    rule: str = param("off", "", "crushing rule: \"strength\" = a chip breaks where a chip of "
+    rule: str = param("strength", "", "crushing rule: \"strength\" = a chip breaks where a chip of "
                       "the real stiffness would (pinch by overlap, collision by impact energy, "
                       "load by force; chips/crushing.py); \"off\" = chips never break",
                       choices=CRUSH_RULES)

@@ -89,9 +89,12 @@ def test_no_gravity_no_motion_chips_stay(bed0):
 
 
 def _mean_lift(out):
-    m = out["mass"]
-    z = np.where(out["parked"], out["z_left"], out["x"][:, 2])
-    return float(np.sum(m * (z - out["x0"][:, 2])) / m.sum())
+    """Mass-mean lift of the intact chips (crushed chips - fines, recorded 1 m below z_d by
+    the crushing rule - left out)."""
+    intact = ~(out["parked"] & (out["z_left"] < out["summary"]["z_d_m"] - 0.5))
+    m = out["mass"][intact]
+    z = np.where(out["parked"], out["z_left"], out["x"][:, 2])[intact]
+    return float(np.sum(m * (z - out["x0"][intact, 2])) / m.sum())
 
 
 def test_drilling_sense_lifts_and_reverse_does_not(bed):

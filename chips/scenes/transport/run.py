@@ -300,8 +300,9 @@ class Run:
                        f"{rec['t']:.4g} s ({rec['rho'] * 1e3:.3g} mm from the axis, z = "
                        f"{rec['z'] * 1e3:.3g} mm), {rec['v'] / max(own, 1e-300):.3g} x the "
                        f"scene's own speed {own:.3g} m/s: chips the tool had wedged or "
-                       "pinched, released or rattling (rigid tool motion, chips that do not "
-                       "crush; docs/chips_checkpoint.md, Watchdog case)")
+                       "pinched, released or rattling (rigid tool motion; chips.crushing.rule = "
+                       f"\"{self.params.crushing.rule}\"; docs/chips_checkpoint.md, Watchdog "
+                       "case)")
         crush = self.sec.crush_overlap
         if self.sampler.crushed:
             by = ", ".join(f"{c} {v[0]} ({v[1] / self.mass.sum():.3g})"
@@ -317,7 +318,8 @@ class Run:
                        f"({rec['ov_rho'] * 1e3:.3g} mm from the axis, z = "
                        f"{rec['ov_z'] * 1e3:.3g} mm; tool end at z >= "
                        f"{self.tool_end_min() * 1e3:.3g} mm) (> "
-                       f"{OVERLAP_WARN}): chips pinched by the tool (rigid chips do not crush) - "
+                       f"{OVERLAP_WARN}): chips pinched by the tool (chips.crushing.rule = "
+                       f"\"{self.params.crushing.rule}\") - "
                        "the Hertz contact is outside its range there (docs/chips_checkpoint.md, "
                        "Watchdog case)")
         return out
