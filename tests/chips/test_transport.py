@@ -125,7 +125,9 @@ def test_discharge_counted_mass_conserved():
     n = s["n_chips"]
     assert 1 <= s["discharged"] <= n
     left = np.isfinite(out["t_left"])
-    assert left.sum() == s["discharged"] + s["leaked"]
+    assert left.sum() == s["discharged"] + s["leaked"] + s["crushed"]   # crushed: fines
+    assert s["crushed_mass_kg"] == pytest.approx(
+        sum(v["mass_kg"] for v in s["crushed_by_cause"].values()), rel=1e-12)
     assert np.all(out["parked"] == left)
     bal = s["mass_balance"]
     assert math.isclose(bal["in_domain_kg"] + bal["left_above_kg"] + bal["left_below_kg"],

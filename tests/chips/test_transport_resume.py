@@ -13,7 +13,7 @@ import pytest
 import chips
 from chips import checkpoint as CK
 from chips.engine import Watchdog
-from chips.params import Tool
+from chips.params import Crushing, Tool
 from chips.motion import WorldMotion
 from chips.scenes import transport as T
 
@@ -245,7 +245,7 @@ def test_crushing_rule_removes_pinched_chips_and_conserves_mass():
     # started under the tool end) are crushed, counted below z_d, and the mass balance holds
     d, c = 0.6e-3, 0.05e-3
     motion = chips.ToolMotion(0.6e-3, 100.0, 0.0)
-    p = chips.Params(threads=1, seed=7)
+    p = chips.Params(threads=1, seed=7, crushing=Crushing(rule="off"))   # the geometric rule
     out = {}
     for crush in (0.0, 0.3):
         sec = T.Transport(h_bed=1.5e-3, psd="mono", d_min=d, d_max=d, t_end=0.01,
