@@ -276,17 +276,27 @@ def test_taguchi_l27_run20_seed1_completes():
     # A = 0.6 mm, f = 0 (no vibration), 120 r/min, g = 0, lift angle 25 deg, seed 1. Chips
     # wedged between the shaft and the wall are released at t = 0.333 s at 1.2 m/s (65 x
     # the rim speed): physical, within the time step's design speed -> runs, and says so
-    p = chips.Params(threads=1, seed=1, gravity=0.0,
-                     tool=Tool(source="prescribed", amplitude=0.6e-3, frequency=0.0,
-                               speed_rpm=120.0),
-                     auger=T.Auger(lift_angle_deg=25.0),
-                     transport=T.Transport(d_min=0.4e-3, d_max=0.8e-3, t_end=0.5,
-                                           sample_dt=5e-3))
-    s = chips.solve(p).summary()
-    assert s["t_end_s"] >= 0.5 and s["leaked"] == 0
-    assert s["v_max_m_s"] > 10 * s["scene_speed_m_s"]
-    assert s["v_max_m_s"] < p.impact_velocity * np.sqrt(p.watchdog_factor)
-    assert any("released" in w and "m/s" in w for w in s["warnings"])
+    # with the crushing rule off (the case as first found); with the strength rule (the
+    # default since issue 16) the wall-side chip of the wedge breaks by pinch before the
+    # wedge stores its energy: no burst, overlaps within the real crushing overlap
+    out = {}
+    for rule in ("off", "strength"):
+        p = chips.Params(threads=1, seed=1, gravity=0.0,
+                         tool=Tool(source="prescribed", amplitude=0.6e-3, frequency=0.0,
+                                   speed_rpm=120.0),
+                         auger=T.Auger(lift_angle_deg=25.0),
+                         transport=T.Transport(d_min=0.4e-3, d_max=0.8e-3, t_end=0.5,
+                                               sample_dt=5e-3),
+                         crushing=Crushing(rule=rule))
+        out[rule] = s = chips.solve(p).summary()
+        assert s["t_end_s"] >= 0.5 and s["leaked"] == 0
+        assert s["v_max_m_s"] < p.impact_velocity * np.sqrt(p.watchdog_factor)
+    off, on = out["off"], out["strength"]
+    assert off["v_max_m_s"] > 10 * off["scene_speed_m_s"] and off["crushed"] == 0
+    assert any("released" in w and "m/s" in w for w in off["warnings"])
+    assert on["crushed_by_cause"]["pinch"]["chips"] >= 1
+    assert on["v_max_m_s"] < 0.25 * off["v_max_m_s"]
+    assert on["max_overlap_ratio"] < 0.1
 
 
 def test_watchdog_stop_names_the_fastest_chip(clump_runs):
