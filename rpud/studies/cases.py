@@ -119,7 +119,12 @@ class PipelineRunner:
         return {"K_re_final": float(s[F.K_RE_FINAL_KEY]),
                 "K_re_t": {"t_s": list(map(float, curve.get("t_s", []))),
                            "value": list(map(float, curve.get("value", [])))},
-                "chips_wall_s": float(s.get("wall_s", math.nan))}
+                "chips_wall_s": float(s.get("wall_s", math.nan)),
+                # the case's health (issue 16): deepest contact, fastest chip, fines by cause
+                **{k: float(s[k]) for k in ("max_overlap_ratio", "v_max_m_s", "fines_fraction",
+                                            "K_re_intact_final") if k in s},
+                **({"crushed_by_cause": s["crushed_by_cause"]} if "crushed_by_cause" in s
+                   else {})}
 
 
 class SyntheticRunner:
