@@ -23,6 +23,9 @@ Scene `transport` (the auger in its borehole; geometry `chips.auger.AugerGeometr
   `tool.source = "coupled"` A comes from the impact stage after this check; it only lifts the
   flute, and is taken as 0 here (the run checks the coupled motion again).
 
+Crushing (scene transport, `chips.crushing.rule` not "off"): the real chip's Young's modulus
+`crushing.youngs_modulus` >= the simulated `chip.youngs_modulus` (chips/crushing.py).
+
 Time step (scenes transport with spheres or bonded chips, box_settle, repose with spheres):
 dt = dt_fraction T_R(r_min) must not exceed min(T_R, t_c / n) (`chips.timestep`). For spheres
 of one density T_R and t_c are both proportional to the radius (T_R ~ r sqrt(rho / G),
@@ -47,7 +50,20 @@ def preflight(params) -> None:
     """Raise ValueError naming key, value and allowed range for the first check that fails."""
     if params.scene == "transport":
         _transport_geometry(params)
+        _crushing(params)
     _time_step(params)
+
+
+def _crushing(params) -> None:
+    """The crushing rule judges pinches by the real chip's crushing overlap (chips/crushing.py):
+    the real chip must be at least as stiff as the simulated one, or the rule would let a pinched
+    chip carry more than its crushing force."""
+    c = params.crushing
+    if c.rule != "off" and c.youngs_modulus < params.chip.youngs_modulus:
+        raise ValueError(f"crushing.youngs_modulus = {c.youngs_modulus:g} Pa: the real chip is "
+                         f"softer than the simulated one; "
+                         + _allowed("Pa", ge=params.chip.youngs_modulus)
+                         + " (chip.youngs_modulus)")
 
 
 def _allowed(unit: str = "", **bound: float) -> str:

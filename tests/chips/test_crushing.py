@@ -203,3 +203,13 @@ def test_transport_pinch_under_tool_end_is_crushed_into_fines(fidelity):
     bal = s["mass_balance"]
     assert bal["left_below_kg"] == pytest.approx(s["crushed_mass_kg"], rel=1e-12)
     assert s["K_re_intact_final"] >= s["K_re_final"]
+
+
+def test_preflight_refuses_a_real_chip_softer_than_the_simulated_one():
+    import chips
+    from chips.preflight import preflight
+    p = chips.Params(crushing=Crushing(youngs_modulus=1e6))
+    with pytest.raises(ValueError, match=r"crushing.youngs_modulus = 1e\+06 Pa.*allowed: >= "):
+        preflight(p)
+    preflight(chips.Params(crushing=Crushing(rule="off", youngs_modulus=1e6)))
+    preflight(chips.Params())
