@@ -4,7 +4,7 @@
 3e7, 1e8), and the rule off: K_re of the initial charge and of the intact chips, the crushed
 mass fraction by cause, the largest overlap and the fastest chip (docs/chips_crushing.md).
 
-    python benchmarks/chips_crushing.py [--out docs/img] [--t-end 0.5]
+    python benchmarks/chips_crushing.py [--out docs/img] [--t-end 0.5] [--chart-only]
 
 Writes <out>/chips_crushing_kre.csv and <out>/chips_crushing_kre.png.
 """
@@ -59,10 +59,12 @@ def chart(rows, path):
         a.plot(x, [r["K_re_charge"] for r in xs], "o-", label="K_re, initial charge")
         a.plot(x, [r["K_re_intact"] for r in xs], "s--", label="K_re, intact chips")
         a.plot(x, [r["fines_fraction"] for r in xs], "^:", label="fines (crushed mass fraction)")
-        for r in off:
-            a.axhline(r["K_re_charge"], color="grey", lw=0.8,
-                      label=f"rule off (G {r['G_chip_pa']:.0e})")
+        for r, ls in zip(off, ("-", "-.")):
+            a.axhline(r["K_re_charge"], color="grey", lw=0.9, ls=ls,
+                      label=f"K_re, rule off, G {r['G_chip_pa']:.0e} Pa")
         a.set_xscale("log")
+        a.set_xticks(x, [f"{v:g}" for v in x])
+        a.minorticks_off()
         a.set_xlabel(xl)
         a.grid(alpha=0.3)
     ax[0].set_ylabel("mass fraction at t_end")
@@ -76,11 +78,19 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="docs/img")
     ap.add_argument("--t-end", type=float, default=0.5)
+    ap.add_argument("--chart-only", action="store_true",
+                    help="redraw the chart from <out>/chips_crushing_kre.csv")
     a = ap.parse_args()
+    out = Path(a.out)
+    if a.chart_only:
+        with open(out / "chips_crushing_kre.csv") as fh:
+            rows = [{k: (v if k in ("case", "rule") else float(v)) for k, v in r.items()}
+                    for r in csv.DictReader(fh)]
+        chart(rows, out / "chips_crushing_kre.png")
+        return
     rows = [case("off", a.t_end, rule="off"), case("off_g1e8", a.t_end, g=1e8, rule="off")]
     rows += [case(f"s{x:g}", a.t_end, strength_x=x) for x in (0.3, 1.0, 3.0)]
     rows += [case(f"g{g:.0e}", a.t_end, g=g) for g in (1e7, 3e7, 1e8)]
-    out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "chips_crushing_kre.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
