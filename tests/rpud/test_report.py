@@ -178,3 +178,18 @@ def test_tradeoff_cli_prints_verdict_and_fails_on_a_raising_sweep(tmp_path, monk
     assert "FAILED: RuntimeError: mesher crashed" in out
     info = json.loads((tmp_path / "tradeoff" / "tradeoff.json").read_text())
     assert set(info) == {"toyA", "toyC"}                               # merged, not overwritten
+
+
+def test_report_shows_crushed_chips_by_cause(tmp_path):
+    from rpud.report import _crushing_table
+    s = {"crushing_rule": "strength", "charge_mass_kg": 1e-5, "crushed": 3,
+         "crushed_mass_kg": 4e-6, "fines_fraction": 0.4, "K_re_final": 0.3,
+         "K_re_intact_final": 0.5, "max_overlap_ratio": 0.06, "v_max_m_s": 0.5,
+         "crushed_by_cause": {"collision": {"chips": 0, "mass_kg": 0.0},
+                              "pinch": {"chips": 2, "mass_kg": 3e-6},
+                              "load": {"chips": 1, "mass_kg": 1e-6}}}
+    html = _crushing_table(s)
+    assert "Crushed chips (fines) by cause" in html and "of the intact chips 0.5" in html
+    assert "<td>pinch</td><td>2</td><td>3e-06</td><td>0.3</td>" in html
+    assert "<td>load</td><td>1</td><td>1e-06</td><td>0.1</td>" in html
+    assert _crushing_table({"K_re_final": 0.3}) == ""
