@@ -25,8 +25,10 @@ the real one, the simulated peak force of a collision too), so a chip crushed by
 in reality; the rule's one classification error is a force-loaded chain that touches the tool
 and a wall (the whole bed does): it is judged by overlap, which is correct only while the
 simulated overlap of the transport loads stays below delta_c - at the reference stiffness
-reduction delta_c is ~50x the overlaps of the bed's weight (docs/chips_crushing.md measures
-where the stiffness reduction still moves K_re).
+reduction the overlaps of a resting bed's weight are ~500x below delta_c (0.0018 delta_c in the
+3-layer bed of tests/chips/test_crushing.py), and the crushes of the transport runs happen at
+F_sim / F_c = E*_sim / E*_real, in wedges and under the tool end (docs/chips_crushing.md
+measures where the stiffness reduction still moves K_re).
 
 Formulas (the one place of each; `kernels.crush` evaluates them per contact):
 

@@ -168,8 +168,8 @@ def test_bed_under_lunar_gravity_never_breaks(g):
     assert not rec.events
     q = rule.ratios(sim)
     # even judged as a pinch, the overlaps of the bed's weight stay far below delta_c
-    assert q["pinch"].max() < 0.05
-    assert q["load"].max() < 1e-4
+    assert q["pinch"].max() < 0.01           # measured 0.0018 (G 1e7), 0.00036 (G 1e8)
+    assert q["load"].max() < 1e-6
     assert set(rule.peak) == set(CAUSES)
 
 
