@@ -9,7 +9,12 @@ stiffest / finest run of that family (the reference, error 0 by definition):
   3e7 Pa (dt follows G through the Rayleigh time: dt ~ sqrt(rho / G));
 - PSD truncation: smallest chip d_min = 0.5, 0.4 (the fast preset) mm; reference 0.3 mm (the
   chip count and dt follow d_min: the cost lever of the size distribution);
-- particle shape: spheres only for now (clumps and bonded chips are not wired into the engine).
+- particle shape: spheres only for now (clumps and bonded chips are not wired into the engine);
+- crushing strength (chips.crushing, on): x0.3, x3 the reference strength; reference x1 (the
+  default) - a sensitivity, not a cost lever: what the assumed rock strength does to K_re
+  (docs/chips_crushing.md charts it with the stiffness reduction over the full fast run).
+Every run has the crushing rule of the config (on by default): the stiffness family shows
+where the stiffness reduction still moves K_re with the rule on.
 
 Error = RMS over the common sample times of |K_re(t) - K_re,ref(t)| (a mass fraction, 0..1).
 A different d_min draws a different packing, so that family's error includes the
@@ -89,6 +94,11 @@ def sweep(quick: bool = False) -> list[dict]:
         runs.append((f"G {g:.0e} Pa" + (f" (dt {frac:g} T_R)" if frac != p0.dt_fraction else ""),
                      dataclasses.replace(p0, chip=chip, dt_fraction=frac), base, g == 1e7))
     rows += _family("stiffness", metric, runs, f"G {gs[-1]:.0e} Pa")
+    # crushing strength (sensitivity; the default x1 is the reference)
+    runs = [(f"strength x{x:g}", dataclasses.replace(
+        p0, crushing=dataclasses.replace(p0.crushing, strength=p0.crushing.strength * x)),
+        base, x == 1.0) for x in (0.3, 3.0, 1.0)]
+    rows += _family("crushing strength", metric, runs, "x1 (10 MPa at 50 mm)")
     # PSD truncation
     dm = (0.6e-3, 0.5e-3) if quick else (0.5e-3, 0.4e-3, 0.3e-3)
     rows += _family("PSD d_min", metric,
