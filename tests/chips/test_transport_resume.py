@@ -201,6 +201,9 @@ def test_deepest_overlap_closed_form():
     live[2] = False
     q, k, what = T.deepest_overlap(x, r, rowptr, nbr, live, 1.65e-3)
     assert (k, what) == (1, "wall") and q == pytest.approx(0.2 / 0.4)
+    # above the wall's top (z 2 mm > 1.9 mm: a chip flung past the exit) no wall is touched
+    q, what = T.overlap_ratios(x, r, rowptr, nbr, live, 1.65e-3, (-1.0, 1.9e-3))
+    assert what[1] != 2 and q[1] == 0.0
     live[1] = False
     q, k, what = T.deepest_overlap(x, r, rowptr, nbr, live, 1.65e-3)
     assert (k, what) == (0, "bottom") and q == pytest.approx(0.1 / 0.5)

@@ -148,10 +148,12 @@ class SpeedMonitor:
     scanned) - the summary's v_max_m_s / max_overlap_ratio and the warnings of
     `Run.speed_summary`; with crush_overlap > 0 it applies the crushing rule."""
 
-    def __init__(self, interval, live, r_hole, rec=None, crush=None, crush_overlap=0.0):
+    def __init__(self, interval, live, r_hole, rec=None, crush=None, crush_overlap=0.0,
+                 z_wall=(-math.inf, math.inf)):
         self.interval = interval
         self.live = live
         self.r_hole = r_hole
+        self.z_wall = z_wall
         self.crush = crush
         self.crush_overlap = crush_overlap
         self.rec = {"v": 0.0, "t": 0.0, "id": -1, "rho": 0.0, "z": 0.0, "ov": 0.0,
@@ -165,7 +167,8 @@ class SpeedMonitor:
             x = sim.x[k]
             self.rec.update(v=s, t=sim.time, id=int(sim.ids[k]),
                             rho=float(math.hypot(x[0], x[1])), z=float(x[2]))
-        q, what = overlap_ratios(sim.x, sim.r, sim.rowptr, sim.nbr, live, self.r_hole)
+        q, what = overlap_ratios(sim.x, sim.r, sim.rowptr, sim.nbr, live, self.r_hole,
+                                 self.z_wall)
         k = int(np.argmax(q)) if q.size else -1
         if k >= 0 and q[k] > self.rec["ov"]:
             x = sim.x[k]
@@ -176,10 +179,13 @@ class SpeedMonitor:
             self.crush(sim, np.flatnonzero(q > self.crush_overlap))
 
 
-def overlap_ratios(x, r, rowptr, nbr, live, r_hole) -> tuple[np.ndarray, np.ndarray]:
+def overlap_ratios(x, r, rowptr, nbr, live, r_hole, z_wall=(-math.inf, math.inf)
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Per sphere (current order): the deepest overlap / its own radius of its contacts with
     the other spheres of the neighbour list, the hole bottom z = 0 and the borehole wall
-    rho = r_hole, and with what (0 chip, 1 bottom, 2 wall); 0 for spheres not `live`."""
+    rho = r_hole where it stands (z_wall = its z range: a chip flung above it, on its way to the
+    exit's parking, touches no wall), and with what (0 chip, 1 bottom, 2 wall); 0 for spheres
+    not `live`."""
     n = r.size
     q = np.zeros(n)
     what = np.zeros(n, dtype=np.int8)
@@ -190,8 +196,9 @@ def overlap_ratios(x, r, rowptr, nbr, live, r_hole) -> tuple[np.ndarray, np.ndar
         delta = np.where(live[rows] & live[cols], r[rows] + r[cols] - d, 0.0)
         np.maximum.at(q, rows, delta / r[rows])
         np.maximum.at(q, cols, delta / r[cols])
+    on_wall = (x[:, 2] >= z_wall[0]) & (x[:, 2] <= z_wall[1])
     for code, qc in ((1, (r - x[:, 2]) / r),
-                     (2, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r)):
+                     (2, np.where(on_wall, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r, 0.0))):
         deeper = qc > q
         q[deeper] = qc[deeper]
         what[deeper] = code

@@ -61,7 +61,9 @@ class Run:
         self.sampler = Sampler(self.interval, fid, self.ledger, aug, tracked)
         self.frames = None
         self.speed = SpeedMonitor(params.watchdog_interval, fid.live_spheres, world.r_hole,
-                                  speed_rec, self.crush, sec.crush_overlap)
+                                  speed_rec, self.crush, sec.crush_overlap,
+                                  z_wall=(float(world.cylinders[0, 4]),
+                                          float(world.cylinders[0, 5])))
         self.rule = None
         if params.crushing.rule == "strength":
             self.rule = CR.CrushRule(
