@@ -123,9 +123,11 @@ class CrushRule:
 
     Arguments: sec (`params.Crushing`), the radius of each sphere by input id, the real
     materials (`real_materials`: same indices as the simulation's), the tool (an `AugerWall`
-    or None), live(sim) -> bool per sphere in the current order (parked spheres are False)."""
+    or None), live(sim) -> bool per sphere in the current order (parked spheres are False),
+    body_of (the rigid body of each sphere by input id, clumps; None for free spheres)."""
 
-    def __init__(self, sec, r_by_id, materials_real, on_crush, *, tool=None, live=None):
+    def __init__(self, sec, r_by_id, materials_real, on_crush, *, tool=None, live=None,
+                 body_of=None):
         self.sec = sec
         self.interval = int(sec.interval)
         self.fc = crushing_force(2.0 * np.asarray(r_by_id, dtype=float), sec)
@@ -133,6 +135,9 @@ class CrushRule:
         self.on_crush = on_crush
         self.tool = tool
         self.live = live
+        #: rigid body of each sphere by input id (clumps: their spheres share load without a
+        #: pair contact) or None
+        self.body_of = None if body_of is None else np.asarray(body_of, dtype=np.int64)
         self.hit = np.zeros(self.fc.size)        # latched collision ratio, current order
         self.peak = {c: 0.0 for c in CAUSES}     # largest ratio seen (1 = crushing)
         self._fc_cur = None
@@ -180,6 +185,8 @@ class CrushRule:
         if t is not None and t.cand.size:
             kcr.scan_tool(sim.x, sim.r, sim.mat, t.cand, t.g, t.phi, t.ztool, t.material,
                           sim.ptab, self.ereal, fc, np.zeros((3, 8)), pinch, load, touch)
+        if self.body_of is not None:
+            kcr.union_bodies(parent, np.ascontiguousarray(self.body_of[sim.ids]))
         pin = np.zeros(n, dtype=np.uint8)
         kcr.pinched(parent, touch, pin)
         return {"pinch": pinch, "load": load, "collision": hit, "pinched": pin.astype(bool)}

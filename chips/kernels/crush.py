@@ -172,3 +172,19 @@ def pinched(parent, touch, out):
     both = TOUCH_STATIC | TOUCH_MOVING
     for i in range(n):
         out[i] = 1 if comp[_find(parent, i)] & both == both else 0
+
+
+@njit
+def union_bodies(parent, body):
+    """Join the spheres of one rigid body (body[i] >= 0 its index; < 0: a free sphere) in the
+    union-find: a clump's spheres carry load to each other without a pair contact."""
+    n = parent.shape[0]
+    first = np.full(body.max() + 1 if n else 0, -1, dtype=np.int64)
+    for i in range(n):
+        b = body[i]
+        if b < 0:
+            continue
+        if first[b] < 0:
+            first[b] = i
+        else:
+            _union(parent, first[b], i)

@@ -213,3 +213,17 @@ def test_preflight_refuses_a_real_chip_softer_than_the_simulated_one():
         preflight(p)
     preflight(chips.Params(crushing=Crushing(rule="off", youngs_modulus=1e6)))
     preflight(chips.Params())
+
+
+def test_a_clump_carries_the_pinch_between_its_spheres():
+    # spheres 0 and 1 of one clump (no pair contact: the engine removes it) touch a moving
+    # and a static surface; sphere 2 is free and touches only the static one
+    from chips.kernels import crush as kcr
+    touch = np.array([kcr.TOUCH_MOVING, kcr.TOUCH_STATIC, kcr.TOUCH_STATIC], np.uint8)
+    for body, expect in ((None, [0, 0, 0]), (np.array([0, 0, -1]), [1, 1, 0])):
+        parent = np.arange(3, dtype=np.int64)
+        if body is not None:
+            kcr.union_bodies(parent, body)
+        out = np.zeros(3, np.uint8)
+        kcr.pinched(parent, touch, out)
+        assert out.tolist() == expect

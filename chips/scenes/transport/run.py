@@ -69,7 +69,8 @@ class Run:
             self.rule = CR.CrushRule(
                 params.crushing, sim.by_id("r"),
                 CR.real_materials(world.materials, params.chip, params.crushing.youngs_modulus),
-                self.crush, tool=aug, live=fid.live_spheres)
+                self.crush, tool=aug, live=fid.live_spheres,
+                body_of=self.chip_of if fid.name == "clumps" else None)
             sim.sinks.insert(0, self.rule)   # the step's collision scan, before the sink
 
     # -- running
