@@ -5,7 +5,8 @@ axis (rock; chips inside), gravity -g e_z. The auger (steel; `chips.tool.AugerWa
 geometry `chips.auger`, motion `chips.motion`) turns about +z at Omega and moves axially by
 z_tool(t) (the sinusoid A sin(2 pi f t) or the impact stage's history). Its flute bottom (tool frame z_b) sits so that
 at its lowest point the tool clears the hole bottom by `clearance` (default d_max, so that no
-chip is ever pinched between the tool end and the bottom - a rigid chip cannot be crushed):
+single chip is pinched between the tool end and the bottom; stacks are, and break by the
+crushing rule):
 z_b = clearance - min_t z_tool(t) (A + clearance for the sinusoid).
 
 Rotation sense. The configured `speed_rpm` is the DRILLING speed: positive means the sense that
@@ -51,8 +52,11 @@ bit-identical at the same thread count. VTU frames every frame_dt for every chip
 Watchdog and pinched chips (docs/chips_checkpoint.md, "Watchdog case"): the energy scale of the
 watchdog admits one largest chip at the design impact speed (`watchdog_energy_scale`); every
 watchdog check also records the fastest chip and the deepest contact (summary v_max_m_s,
-max_overlap_ratio, with warnings), and the opt-in crushing rule `crush_overlap` removes chips
-pinched deeper than that fraction of their radius (counted as fines left in the hole).
+max_overlap_ratio, with warnings). The crushing rule `chips.crushing` (on by default;
+chips/crushing.py, docs/chips_crushing.md) breaks chips where real rock would - pinched by the
+real crushing overlap, hit by the breakage energy, loaded by the crushing force - and turns
+them into fines (parked, counted by cause, left in the hole); the older geometric rule
+`crush_overlap` (off by default) removes chips pinched deeper than that fraction of their radius.
 """
 from __future__ import annotations
 
