@@ -89,9 +89,12 @@ def test_no_gravity_no_motion_chips_stay(bed0):
 
 
 def _mean_lift(out):
-    m = out["mass"]
-    z = np.where(out["parked"], out["z_left"], out["x"][:, 2])
-    return float(np.sum(m * (z - out["x0"][:, 2])) / m.sum())
+    """Mass-mean lift of the intact chips (crushed chips - fines, recorded 1 m below z_d by
+    the crushing rule - left out)."""
+    intact = ~(out["parked"] & (out["z_left"] < out["summary"]["z_d_m"] - 0.5))
+    m = out["mass"][intact]
+    z = np.where(out["parked"], out["z_left"], out["x"][:, 2])[intact]
+    return float(np.sum(m * (z - out["x0"][intact, 2])) / m.sum())
 
 
 def test_drilling_sense_lifts_and_reverse_does_not(bed):
@@ -122,7 +125,9 @@ def test_discharge_counted_mass_conserved():
     n = s["n_chips"]
     assert 1 <= s["discharged"] <= n
     left = np.isfinite(out["t_left"])
-    assert left.sum() == s["discharged"] + s["leaked"]
+    assert left.sum() == s["discharged"] + s["leaked"] + s["crushed"]   # crushed: fines
+    assert s["crushed_mass_kg"] == pytest.approx(
+        sum(v["mass_kg"] for v in s["crushed_by_cause"].values()), rel=1e-12)
     assert np.all(out["parked"] == left)
     bal = s["mass_balance"]
     assert math.isclose(bal["in_domain_kg"] + bal["left_above_kg"] + bal["left_below_kg"],

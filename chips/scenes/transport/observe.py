@@ -32,6 +32,8 @@ class Sampler:
         self.leaks = 0
         self.crushed = 0
         self.crushed_kg = 0.0
+        self.crushed_by = {}                 # cause -> [chips, kg] (chips.crushing.CAUSES)
+        self.crush_log = []                  # [t, body, cause, z, rho] of every crushed body
         self.slot = 0
         self.pitch = fid.park_pitch * fid.sec.d_max
         self.park_z = self.world.z_top + 4 * fid.sec.d_max
@@ -69,12 +71,23 @@ class Sampler:
             self.park(sim, both)
         return x
 
-    def crush(self, sim, bodies):
-        """The crushing rule (Transport.crush_overlap): the bodies are crushed - recorded as
-        having left below z_d (fines stay in the hole), parked."""
+    def crush(self, sim, bodies, cause="overlap"):
+        """A crushing rule (chips.crushing, or the geometric Transport.crush_overlap): the
+        bodies not yet parked are crushed - fines: recorded as having left below z_d (they stay
+        in the hole), counted by cause, parked."""
+        bodies = bodies[~self.fid.parked(sim)[bodies]]
+        if not bodies.size:
+            return
+        x = self.fid.positions(sim)[bodies]
+        self.crush_log.extend([float(sim.time), int(b), cause, float(p[2]),
+                               float(math.hypot(p[0], p[1]))] for b, p in zip(bodies, x))
         self.ledger.record_exit(sim.time, bodies, np.full(bodies.size, self.ledger.z_d - 1.0))
+        kg = float(self.ledger.mass[bodies].sum())
         self.crushed += int(bodies.size)
-        self.crushed_kg += float(self.ledger.mass[bodies].sum())
+        self.crushed_kg += kg
+        c = self.crushed_by.setdefault(cause, [0, 0.0])
+        c[0] += int(bodies.size)
+        c[1] += kg
         self.park(sim, bodies)
 
     def __call__(self, sim):
@@ -99,7 +112,9 @@ class Sampler:
         arrays.update(ledger_left=self.ledger.left, ledger_t_left=self.ledger.t_left,
                       ledger_z_left=self.ledger.z_left)
         return arrays, {"leaks": self.leaks, "slot": self.slot, "crushed": self.crushed,
-                        "crushed_kg": self.crushed_kg}
+                        "crushed_kg": self.crushed_kg,
+                        "crushed_by": {k: list(v) for k, v in self.crushed_by.items()},
+                        "crush_log": [list(e) for e in self.crush_log]}
 
     def restore(self, arrays, meta):
         for k in self.SERIES:
@@ -113,6 +128,9 @@ class Sampler:
         self.leaks, self.slot = int(meta["leaks"]), int(meta["slot"])
         self.crushed = int(meta.get("crushed", 0))
         self.crushed_kg = float(meta.get("crushed_kg", 0.0))
+        self.crushed_by = {k: [int(v[0]), float(v[1])]
+                           for k, v in meta.get("crushed_by", {}).items()}
+        self.crush_log = [list(e) for e in meta.get("crush_log", [])]
 
 
 def fastest(v, live) -> tuple[float, int]:
@@ -131,10 +149,12 @@ class SpeedMonitor:
     scanned) - the summary's v_max_m_s / max_overlap_ratio and the warnings of
     `Run.speed_summary`; with crush_overlap > 0 it applies the crushing rule."""
 
-    def __init__(self, interval, live, r_hole, rec=None, crush=None, crush_overlap=0.0):
+    def __init__(self, interval, live, r_hole, rec=None, crush=None, crush_overlap=0.0,
+                 z_wall=(-math.inf, math.inf)):
         self.interval = interval
         self.live = live
         self.r_hole = r_hole
+        self.z_wall = z_wall
         self.crush = crush
         self.crush_overlap = crush_overlap
         self.rec = {"v": 0.0, "t": 0.0, "id": -1, "rho": 0.0, "z": 0.0, "ov": 0.0,
@@ -148,7 +168,8 @@ class SpeedMonitor:
             x = sim.x[k]
             self.rec.update(v=s, t=sim.time, id=int(sim.ids[k]),
                             rho=float(math.hypot(x[0], x[1])), z=float(x[2]))
-        q, what = overlap_ratios(sim.x, sim.r, sim.rowptr, sim.nbr, live, self.r_hole)
+        q, what = overlap_ratios(sim.x, sim.r, sim.rowptr, sim.nbr, live, self.r_hole,
+                                 self.z_wall)
         k = int(np.argmax(q)) if q.size else -1
         if k >= 0 and q[k] > self.rec["ov"]:
             x = sim.x[k]
@@ -159,10 +180,13 @@ class SpeedMonitor:
             self.crush(sim, np.flatnonzero(q > self.crush_overlap))
 
 
-def overlap_ratios(x, r, rowptr, nbr, live, r_hole) -> tuple[np.ndarray, np.ndarray]:
+def overlap_ratios(x, r, rowptr, nbr, live, r_hole, z_wall=(-math.inf, math.inf)
+                   ) -> tuple[np.ndarray, np.ndarray]:
     """Per sphere (current order): the deepest overlap / its own radius of its contacts with
     the other spheres of the neighbour list, the hole bottom z = 0 and the borehole wall
-    rho = r_hole, and with what (0 chip, 1 bottom, 2 wall); 0 for spheres not `live`."""
+    rho = r_hole where it stands (z_wall = its z range: a chip flung above it, on its way to the
+    exit's parking, touches no wall), and with what (0 chip, 1 bottom, 2 wall); 0 for spheres
+    not `live`."""
     n = r.size
     q = np.zeros(n)
     what = np.zeros(n, dtype=np.int8)
@@ -173,8 +197,9 @@ def overlap_ratios(x, r, rowptr, nbr, live, r_hole) -> tuple[np.ndarray, np.ndar
         delta = np.where(live[rows] & live[cols], r[rows] + r[cols] - d, 0.0)
         np.maximum.at(q, rows, delta / r[rows])
         np.maximum.at(q, cols, delta / r[cols])
+    on_wall = (x[:, 2] >= z_wall[0]) & (x[:, 2] <= z_wall[1])
     for code, qc in ((1, (r - x[:, 2]) / r),
-                     (2, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r)):
+                     (2, np.where(on_wall, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r, 0.0))):
         deeper = qc > q
         q[deeper] = qc[deeper]
         what[deeper] = code
