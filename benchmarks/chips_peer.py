@@ -47,7 +47,9 @@ def params_for(preset, sets):
 
 
 def case_sets(motion, seed, t_end, extra, threads=1):
-    return (["chips.tool.source=prescribed", f"chips.transport.t_end={t_end}",
+    # LIGGGHTS-PUBLIC has no crushing: both engines run with rpud's crushing rule off
+    return (["chips.tool.source=prescribed", 'chips.crushing.rule="off"',
+             f"chips.transport.t_end={t_end}",
              f"chips.seed={seed}", f"chips.threads={threads}"] + MOTIONS[motion] + list(extra))
 
 

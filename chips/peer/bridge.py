@@ -69,6 +69,10 @@ def scene_from_params(params, motion=None) -> PeerScene:
         notes.append("chips.tool.source = 'coupled' but no upstream motion was given: the "
                      "prescribed chips.tool values are exported (as a stand-alone `rpud chips` "
                      "run uses them)")
+    if params.crushing.rule != "off":
+        notes.append(f"chips.crushing.rule = {params.crushing.rule!r}: LIGGGHTS-PUBLIC has no "
+                     "crushing, so the deck's chips never break; compare it with an rpud run "
+                     "at chips.crushing.rule = \"off\" (benchmarks/chips_peer.py does)")
     notes += list(warnings)
     return PeerScene(
         x=bed.x, radius=bed.r, density=rho, chip=mat(chip), steel=mat(steel), rock=mat(rock),
