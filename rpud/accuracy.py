@@ -46,6 +46,19 @@ def load_table() -> dict:
         return {}
 
 
+def write_entry(stage: str, entry: dict, path: Path | None = None) -> Path:
+    """Replace ``stage``'s entry of the table (``rpud tradeoff STAGE --ship``); the others are
+    kept. Written atomically to ``path`` (default :func:`table_path`)."""
+    from .io import atomic_write_text
+    path = Path(path) if path is not None else table_path()
+    try:
+        tab = json.loads(path.read_text())
+    except (OSError, ValueError):
+        tab = {}
+    tab[stage] = entry
+    return atomic_write_text(path, json.dumps(tab, indent=1) + "\n")
+
+
 def module(stage: str):
     try:
         return importlib.import_module(f"{stage}.accuracy")

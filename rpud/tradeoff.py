@@ -13,12 +13,23 @@ error against wall time on log axes. Output: ``<stage>_tradeoff.png/.svg/.csv``,
 ``tradeoff.json`` (per stage: verdicts, timing check, files or the error of a sweep that raised)
 and ``stability.json`` (each method's measured failure point); both JSON files are merged with
 what the folder already holds, so sweeping one stage keeps the others' entries.
+
+A sweep may instead return ``{"rows": [...], "series": {...}, ...}`` (the chips seed ensembles):
+rows carrying ``ci_hw`` are drawn by :mod:`rpud.tradeoff_ensemble` (differences of ensemble
+means with intervals and the scatter floor). A sweep whose signature takes ``cache_dir`` gets
+``<folder>/cache/<stage>`` (its runs are cached there, so a stopped sweep resumes) and ``echo``
+(progress). Rows may carry ``runs_wall_this_call_s``: the wall time of the runs done in this
+call (cached ones are not), which the timing check uses instead of ``wall_s``.
+
+``ship=True`` (``rpud tradeoff STAGE --ship``) rewrites the stage's entry of the accuracy table
+(:func:`rpud.accuracy.write_entry`) from the stage's registered ``ship(result, measured=...)``.
 """
 from __future__ import annotations
 
 import csv
 import datetime as _dt
 import importlib
+import inspect
 import io
 import json
 import math
@@ -32,15 +43,19 @@ from .io import atomic_write_bytes, atomic_write_json, atomic_write_text
 SWEEPS: dict[str, tuple[str, str]] = {}
 STABILITY: dict[str, tuple[str, str]] = {}
 REASONS: dict[str, tuple[str, str]] = {}
+SHIPS: dict[str, tuple[str, str]] = {}
 
 SLACK = 2.0            # "near the front": within this factor of the front's time at its accuracy
 NO_REASON = "no reason given"
 
 
 def register(stage: str, module: str, func: str, stability: str | None = None,
-             reason: str | None = None) -> None:
-    """Register ``module.func(quick=...) -> rows`` (and optional stability/reason functions)."""
+             reason: str | None = None, ship: str | None = None) -> None:
+    """Register ``module.func(quick=...) -> rows`` (and optional stability/reason functions, and
+    ``ship(result, measured=text) -> the stage's accuracy-table entry``)."""
     SWEEPS[stage] = (module, func)
+    if ship:
+        SHIPS[stage] = (module, ship)
     if stability:
         STABILITY[stage] = (module, stability)
     if reason:
@@ -200,13 +215,19 @@ def figure(stage: str, rows: list[dict]):
     return fig
 
 
-def chart(stage: str, rows: list[dict], folder: Path) -> list[Path]:
-    """Draw and save the chart and the CSV of one stage; returns the files."""
+def chart(stage: str, rows: list[dict], folder: Path, series: dict | None = None,
+          note: str = "") -> list[Path]:
+    """Draw and save the chart and the CSV of one stage; returns the files. Rows of seed
+    ensembles (``ci_hw``) get the ensemble chart (:mod:`rpud.tradeoff_ensemble`)."""
     import matplotlib.pyplot as plt
 
     folder.mkdir(parents=True, exist_ok=True)
     front = pareto(rows)
-    fig = figure(stage, rows)
+    if all("ci_hw" in r for r in rows):
+        from .tradeoff_ensemble import figure as ensemble_figure
+        fig = ensemble_figure(stage, rows, series, note)
+    else:
+        fig = figure(stage, rows)
     files = []
     for ext in ("png", "svg"):
         buf = io.BytesIO()
@@ -240,12 +261,28 @@ def _check_rows(stage: str, rows: list[dict]) -> None:
 
 def timing_check(rows: list[dict], call_wall_s: float) -> str | None:
     """The rows' wall times must fit inside the measured wall time of the sweep call."""
-    claimed = sum(r["wall_s"] for r in rows)
+    claimed = sum(float(r.get("runs_wall_this_call_s", r["wall_s"])) for r in rows)
     if claimed > call_wall_s * (1 + 1e-3) + 1e-4:
         return (f"the rows claim {claimed:.3g} s of wall time in total but the sweep call took "
                 f"only {call_wall_s:.3g} s: these points are not times measured in this call "
                 "(constants or cached numbers), unless the sweep ran its points in parallel")
     return None
+
+
+def _ship(stage: str, result: dict, info: dict, echo) -> str | None:
+    """Write the stage's accuracy-table entry from this call's result; the file written."""
+    if stage not in SHIPS:
+        msg = (f"{stage}: no ship function registered: its accuracy-table entry stays as it is "
+               "(hand-built from its documentation)")
+        info["warnings"].append(msg)
+        echo(f"    WARNING: {msg}")
+        return None
+    from .accuracy import write_entry
+    entry = _load(SHIPS[stage])(result, measured=f"measured {info['measured_utc']}, "
+                                f"quick={info['quick']}, sweep {info['sweep_wall_s']:.0f} s")
+    path = write_entry(stage, entry)
+    echo(f"    shipped: {stage} entry of {path}")
+    return str(path)
 
 
 def _error_text(exc: BaseException) -> str:
@@ -259,9 +296,26 @@ def _read_json(path: Path, empty):
         return empty
 
 
-def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=print) -> dict:
+def _call_sweep(stage: str, folder: Path, quick: bool, echo):
+    fn = _load(SWEEPS[stage])
+    kw = {"quick": quick}
+    sig = inspect.signature(fn).parameters
+    if "cache_dir" in sig:
+        kw["cache_dir"] = folder / "cache" / stage
+    if "echo" in sig:
+        kw["echo"] = echo
+    out = fn(**kw)
+    if isinstance(out, dict):
+        return [dict(r) for r in out["rows"]], out
+    return [dict(r) for r in out], {"rows": out}
+
+
+def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=print,
+        ship: bool = False) -> dict:
     """Sweep ``stages`` (default: all registered); a stage whose sweep raises is recorded with
-    its error (and the others still run). Returns this call's ``tradeoff.json`` entries."""
+    its error (and the others still run). With ``ship`` each stage's accuracy-table entry is
+    rewritten from its measured result (a stage without a ``ship`` function is reported).
+    Returns this call's ``tradeoff.json`` entries."""
     todo = stages or available_sweeps()
     for stage in todo:
         if stage not in SWEEPS:
@@ -276,7 +330,7 @@ def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=pri
                       "quick": quick, "warnings": []}
         t0 = time.perf_counter()
         try:
-            rows = [dict(r) for r in _load(SWEEPS[stage])(quick=quick)]
+            rows, result = _call_sweep(stage, folder, quick, echo)
             info["sweep_wall_s"] = time.perf_counter() - t0
             _check_rows(stage, rows)
         except Exception as exc:  # noqa: BLE001 - a failed sweep is reported, the others still run
@@ -294,7 +348,14 @@ def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=pri
             if bad:
                 info["warnings"].append(bad)
                 echo(f"    WARNING: {bad}")
-            files = chart(stage, rows, folder)
+            note = ""
+            if result.get("ensemble"):
+                e = result["ensemble"]
+                note = (f"{e['figure']} over seeds {e['seeds']} per setting, t_end "
+                        f"{e['t_end_s']:g} s (short: the fast preset's bed); intervals "
+                        f"{e['interval']}")
+                info["ensemble"] = e
+            files = chart(stage, rows, folder, result.get("series"), note)
             v = verdicts(rows)
             info.update(points=len(rows), verdicts=v,
                         default_on_front=all(x["status"] in ("on", "near") for x in v),
@@ -304,6 +365,8 @@ def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=pri
                  f"({info['rows_wall_sum_s']:.3g} s of it in the charted runs)")
             for x in v:
                 echo(f"    {x['text']}")
+            if ship:
+                info["shipped"] = _ship(stage, result, info, echo)
         if stage in STABILITY:
             try:
                 for r in _load(STABILITY[stage])(quick=quick):

@@ -144,10 +144,29 @@ def sweep(quick: bool = False) -> list[dict]:
     for r in rows:
         default = r["fidelity"] == Params().fidelity
         out.append({"label": r["label"], "wall_s": r["wall_s"], "error": r["f_r_err"], "metric": "f_r",
-                    "default": default})
+                    "default": default, "order": r["order"], "mesh_size_m": r["mesh_size_m"],
+                    "n_dofs": r["n_dofs"], "f_r_err": r["f_r_err"], "tip_err": r["tip_err"]})
         out.append({"label": r["label"], "wall_s": r["wall_s"], "error": r["tip_err"],
                     "metric": "tip amplitude", "default": False})
     return out
+
+
+def table_entry(result: dict, measured: str = "") -> dict:
+    """The transducer entry of rpud/accuracy_table.json (read by transducer.accuracy) from the
+    rows of :func:`sweep` (``rpud tradeoff transducer --ship``)."""
+    from .accuracy import wavelength_scale
+    lam = wavelength_scale(Params())
+    rows = [r for r in result["rows"] if r.get("metric") == "f_r"]
+    fe = [{"label": r["label"], "order": int(r["order"]), "mesh_size_m": float(r["mesh_size_m"]),
+           "h_over_lambda": float(r["mesh_size_m"]) / lam, "n_dofs": int(r["n_dofs"]),
+           "wall_s": float(r["wall_s"]), "f_r_err": float(r["f_r_err"]),
+           "tip_err": float(r["tip_err"])} for r in rows if int(r["order"]) > 0]
+    tm = [r for r in rows if int(r["order"]) == 0]
+    return {"source": (f"rpud tradeoff transducer --ship ({measured}): transducer.tradeoff.sweep "
+                       "on the reference design; f_r error vs the Richardson extrapolation of "
+                       "P2, tip error vs the finest P2 run"),
+            "wavelength_m": lam, "tm1d_wall_s": float(tm[0]["wall_s"]) if tm else 0.03,
+            "fe2d": sorted(fe, key=lambda r: (r["order"], -r["mesh_size_m"]))}
 
 
 def stability(quick: bool = False) -> list[dict]:

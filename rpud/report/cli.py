@@ -22,6 +22,9 @@ def add_parsers(sub) -> None:
                    help="run folder to write into (charts go to OUT/tradeoff; default: ./runs/tradeoff)")
     t.add_argument("--docs", action="store_true", help="also copy the charts to docs/img")
     t.add_argument("--quick", action="store_true", help="fewer, cheaper points (for a first look)")
+    t.add_argument("--ship", action="store_true", help="rewrite the swept stages' entries of the "
+                   "accuracy table (rpud/accuracy_table.json, or $RPUD_ACCURACY_TABLE) from the "
+                   "measured tradeoff (stages with a ship function: chips, transducer)")
 
 
 def dispatch(args: argparse.Namespace) -> int | None:
@@ -43,7 +46,7 @@ def _tradeoff(args: argparse.Namespace) -> int:
     from .. import tradeoff
     from . import sweeps  # noqa: F401  (registers the stages' sweeps)
     folder = args.out / "tradeoff" if args.out else Path("runs") / "tradeoff"
-    summary = tradeoff.run(args.stages or None, folder, quick=args.quick)  # prints the verdicts
+    summary = tradeoff.run(args.stages or None, folder, quick=args.quick, ship=args.ship)  # prints the verdicts
     if args.docs:
         docs = Path(__file__).resolve().parents[2] / "docs" / "img"
         docs.mkdir(parents=True, exist_ok=True)

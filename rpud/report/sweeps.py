@@ -7,6 +7,6 @@ from ..tradeoff import register
 # {"label", "wall_s", "error", "metric", "default"} from real timed runs.
 
 register("rotary", "rotary.tradeoff", "sweep", "stability")
-register("transducer", "transducer.tradeoff", "sweep", "stability")
-register("chips", "chips.tradeoff", "sweep", "stability")
+register("transducer", "transducer.tradeoff", "sweep", "stability", ship="table_entry")
+register("chips", "chips.tradeoff", "sweep", "stability", ship="table_entry")
 register("impact", "impact.tradeoff", "sweep", "stability")
