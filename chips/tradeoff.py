@@ -3,8 +3,8 @@ issue 17; the statistics in chips/ensemble.py).
 
 `sweep(quick=False, cache_dir=None)` runs the transport scene (prescribed reference motion:
 0.3 mm at 50 Hz, 120 r/min, lunar gravity; the fast bed d 0.4-0.8 mm over a SHORT t_end of
-0.4 s: the cost of 4 seeds x 9 settings on a shared 2-core machine) with one knob changed at a
-time, each setting over the packing seeds `SEEDS`:
+0.4 s: the cost of 6 seeds x 9 settings, ~25 min on a shared 2-core machine) with one knob
+changed at a time, each setting over the packing seeds `SEEDS`:
 
 - time step: dt = 0.2 (default), 0.1 x the Rayleigh time of the smallest chip; reference 0.05;
 - stiffness reduction: chip shear modulus G = 3e6, 1e7 (default, DESIGN.md s6) Pa; reference
@@ -50,7 +50,7 @@ from .scenes import transport as T
 
 MOTION = ToolMotion(0.3e-3, 50.0, 120.0)
 GRAVITY = 1.63
-SEEDS = (11, 12, 13, 14)
+SEEDS = (11, 12, 13, 14, 15, 16)
 QUICK_SEEDS = (11, 12, 13)
 CACHE_VERSION = 1
 METRIC = "|dK_re(t_end)| of ensemble means"

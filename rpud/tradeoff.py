@@ -136,6 +136,9 @@ def verdicts(rows: list[dict], slack: float = SLACK) -> list[dict]:
                      "time at its accuracy)" if near else "is off the Pareto front")
             text = (f"{head} {where}: " + "; ".join(f"{_point(r)} is {_relation(r, d)}" for r in beat[:3])
                     + ". Why the default is kept: " + (why or NO_REASON) + ".")
+        if "resolved" in d and not _truthy(d.get("resolved")) and d["error"] > 0:
+            text += (" Its difference to the reference is within the seed-scatter floor (not "
+                     "resolved), so its place on the front is not measured either.")
         out.append({"metric": m, "default": d["label"], "status": status,
                     "dominated_by": [r["label"] for r in beat], "why": why, "text": text})
     return out

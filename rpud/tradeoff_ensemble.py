@@ -6,7 +6,7 @@ and ``resolved``.
 
 Left: the signed difference of each setting against the cost per run (CPU seconds, log axis),
 with its interval as an error bar, one panel row per family, the floor drawn as a band around 0
-(dark: the reference mean's half-width; light: one run's sd); filled markers are resolved
+(shaded: the reference mean's half-width; dashed: one run's sd); filled markers are resolved
 (beyond the floor), hollow ones are not. Right: the ensemble mean K_re(t) of each setting with
 its interval band (``series``).
 """
@@ -26,10 +26,11 @@ def figure(stage: str, rows: list[dict], series: dict | None = None, note: str =
         ax, axt = axs[i]
         mem = [r for r in rows if r["family"] == fam]
         sd, hw = float(mem[0]["floor_sd"]), float(mem[0]["floor_hw"])
-        ax.axhspan(-sd, sd, color="0.92", zorder=0,
-                   label="floor: sd of one run" if i == 0 else None)
-        ax.axhspan(-hw, hw, color="0.78", zorder=1,
+        ax.axhspan(-hw, hw, color="0.82", zorder=1,
                    label="floor: 95 % half-width of the reference mean" if i == 0 else None)
+        for y in (-sd, sd):
+            ax.axhline(y, color="0.35", ls="--", lw=0.8, zorder=1,
+                       label="sd of one run (seed scatter)" if i == 0 and y > 0 else None)
         ax.axhline(0.0, color="0.4", lw=0.7)
         for r in mem:
             x = float(r[cost])

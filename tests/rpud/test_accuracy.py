@@ -144,8 +144,17 @@ def test_impact_stat_error_shrinks_with_window():
 
 
 def test_chips_estimate_says_scatter_dominates():
+    """No difference resolved beyond the floor: the estimate is the scatter of one run alone
+    (the shipped entry's shape, chips.tradeoff.table_entry)."""
     from chips import Params as CP
     from chips.accuracy import error_estimates
-    e = error_estimates(CP(), None, load_table()["chips"])["K_re_final"]
-    assert e["resolved"] is False and "scatter" in e["method"]
-    assert e["value"] == pytest.approx(0.047)
+    p = CP()
+    fam = [{"value": p.dt_fraction, "diff": 0.02, "ci_hw": 0.05, "resolved": False},
+           {"value": 0.05, "diff": 0.0, "ci_hw": 0.04, "resolved": False, "reference": True}]
+    tab = {"scatter": {"value": 0.05, "seeds": [1, 2, 3, 4]}, "simulated_s": 0.4,
+           "families": {"dt_fraction": fam}}
+    e = error_estimates(p, None, tab)["K_re_final"]
+    assert e["resolved"] is False and "scatter" in e["method"] and "dominates" in e["method"]
+    assert e["value"] == pytest.approx(0.05)
+    assert "not resolved" in e["parts"][f"dt_fraction = {p.dt_fraction:.3g}"]
+    assert set(load_table()["chips"]) >= {"scatter", "families", "simulated_s"}
