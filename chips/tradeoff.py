@@ -209,6 +209,8 @@ def analyse(ens: dict) -> dict:
                                                  "hw": c["hw"].tolist()}
             dc = E.diff_ci(k[:, -1], kref[:, -1])
             d, hw = float(dc["diff"]), float(dc["hw"])
+            if s["reference"]:                 # its own bar: the interval of its mean
+                d, hw = 0.0, float(fl["ref_hw"])
             dk = distinct[s["key"]]
             # the shared default run set is charged to the call once
             fresh = 0.0 if s["key"] in counted else dk["fresh_wall_s"]
