@@ -17,7 +17,10 @@ setting's error is therefore measured as the difference of ENSEMBLE means, with 
 * the scatter floor: the seed-to-seed sd of one run at the reference setting (how far a SINGLE
   run is from its ensemble mean) and the half-width h_ref of the reference mean's interval. A
   setting's error is resolved only when |d| exceeds both its own interval half-width (the
-  interval excludes 0) and h_ref.
+  interval excludes 0) and h_ref;
+* the seed scatter of a single run shipped to the error estimates is the sd pooled over all
+  settings (each with n - 1 degrees of freedom): one setting's sd from 6 runs is uncertain by
+  a factor ~0.6-1.6 (chi distribution, 5 dof).
 """
 from __future__ import annotations
 
@@ -73,6 +76,17 @@ def diff_ci(a, b, level: float = LEVEL) -> dict:
         p = mean_ci(a - b, level)
         out["paired_hw"] = p["hw"]
     return out
+
+
+def pooled_sd(groups) -> float:
+    """sd of one run pooled over ensembles of equal spread: sqrt(sum (n_i - 1) s_i^2 /
+    sum (n_i - 1)) - the seed scatter with the degrees of freedom of all settings."""
+    num = den = 0.0
+    for g in groups:
+        a = _samples(g)
+        num += (a.shape[0] - 1) * float(np.var(a, ddof=1))
+        den += a.shape[0] - 1
+    return math.sqrt(num / den)
 
 
 def floor(ref, level: float = LEVEL) -> dict:

@@ -231,7 +231,12 @@ def analyse(ens: dict) -> dict:
                 "n_chips": int(np.mean([r["n_chips"] for r in rs])),
                 "metric": f"{METRIC} vs {ref['label'].split(': ', 1)[1]}",
                 "runs_wall_this_call_s": fresh})
-    return {"rows": rows, "series": series, "seeds": seeds,
+    finals = [[r["K_re_final"] for r in d["runs"].values()] for d in distinct.values()]
+    allr = [r for d in distinct.values() for r in d["runs"].values()]
+    cost = {"n_runs": len(allr), "wall_s": float(sum(r["wall_s"] for r in allr)),
+            "cpu_s": float(sum(r["cpu_s"] for r in allr))}
+    return {"rows": rows, "series": series, "seeds": seeds, "pooled_sd": E.pooled_sd(finals),
+            "runs_total": cost,
             "t_end_s": float(ens["settings"][0]["sec"].t_end)}
 
 
@@ -260,11 +265,14 @@ def table_entry(result: dict, measured: str = "") -> dict:
                    f"0.3 mm / 50 Hz / 120 r/min, seeds {result['seeds']} per setting; diff = "
                    "difference of ensemble means of K_re(t_end) to the family's reference with "
                    "Welch's 95 % t half-width ci_hw; resolved only beyond the floor "
-                   "(chips/ensemble.py)"),
+                   f"(chips/ensemble.py); {result['runs_total']['n_runs']} runs, "
+                   f"{result['runs_total']['wall_s']:.0f} s wall / "
+                   f"{result['runs_total']['cpu_s']:.0f} s CPU in all (cached runs included)"),
         "metric": "K_re(t_end) difference of ensemble means (mass fraction)",
         "simulated_s": result["t_end_s"], "level": E.LEVEL,
-        "scatter": {"value": d["sd"], "what": "sd of one run at the default setting (seed "
-                    "to seed)", "mean_hw": d["mean_hw"], "seeds": result["seeds"]},
+        "scatter": {"value": result["pooled_sd"], "what": "sd of one run (seed to seed) "
+                    "pooled over all settings", "default_sd": d["sd"],
+                    "default_mean_hw": d["mean_hw"], "seeds": result["seeds"]},
         "families": fams}
 
 

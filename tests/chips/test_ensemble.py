@@ -58,6 +58,11 @@ def test_floor_logic():
     assert fl["ref_hw"] == pytest.approx(T975_3 * math.sqrt(5 / 3) / 2)
 
 
+def test_pooled_sd_closed_form():
+    # (3 * 5/3 + 1 * 2) / (3 + 1) = 7/4
+    assert E.pooled_sd([[1.0, 2.0, 3.0, 4.0], [0.0, 2.0]]) == pytest.approx(math.sqrt(7 / 4))
+
+
 def test_too_few_runs_refused():
     with pytest.raises(ValueError, match="allowed: >= 2"):
         E.mean_ci([0.3])
