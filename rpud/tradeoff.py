@@ -346,7 +346,8 @@ def run(stages: list[str] | None, folder: Path, *, quick: bool = False, echo=pri
                 for r in rows:
                     if _truthy(r.get("default")) and not r.get("why") and reasons.get(r["label"]):
                         r["why"] = reasons[r["label"]]
-            info["rows_wall_sum_s"] = sum(r["wall_s"] for r in rows)
+            info["rows_wall_sum_s"] = sum(float(r.get("runs_wall_this_call_s", r["wall_s"]))
+                                          for r in rows)
             bad = timing_check(rows, info["sweep_wall_s"])
             if bad:
                 info["warnings"].append(bad)
