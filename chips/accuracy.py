@@ -90,17 +90,26 @@ def options(params, table: dict) -> list[dict]:
     scale = params.transport.t_end / sim
     fams = table.get("families", {})
 
-    def cost(fam, v):
+    def cpu(fam, v):
         r = _row(table, fam, v)
-        return float(r.get("cpu_s", r["wall_s"])) * scale if r else math.nan
+        return float(r.get("cpu_s", r["wall_s"])) if r else math.nan
 
-    base = cost("dt_fraction", cur["dt_fraction"])
-    if not math.isfinite(base):
-        base = min((float(r.get("cpu_s", r["wall_s"])) for r in fams.get("dt_fraction", [])),
-                   default=math.inf) * scale
+    base = next((float(r.get("cpu_s", r["wall_s"])) for r in fams.get("dt_fraction", [])
+                 if r.get("default")), math.nan)
+
+    def cost(setting):
+        """CPU per run: the default run's, times each measured knob's ratio to it (the knobs
+        act on dt and the chip count independently), scaled by t_end."""
+        c = base
+        for fam in FAMILIES:
+            x = cpu(fam, setting[fam])
+            if math.isfinite(x) and math.isfinite(base):
+                c *= x / base
+        return c * scale
+
     e, _, _ = estimate(table, cur)
-    out = [{"label": "as configured", "set": {}, "error": {"K_re_final": e}, "cost_s": base,
-            "basis": "seed-ensemble tradeoff: scatter of one run + resolved differences; cost "
+    out = [{"label": "as configured", "set": {}, "error": {"K_re_final": e}, "cost_s": cost(cur),
+            "basis": "seed-ensemble tradeoff: scatter of one run + resolved differences; CPU "
                      "per run scaled by t_end"}]
     for fam, key in FAMILIES.items():
         for r in fams.get(fam, []):
@@ -108,8 +117,9 @@ def options(params, table: dict) -> list[dict]:
             if v >= cur[fam] * (1 - 1e-9):
                 continue                               # coarser or equal: not offered
             e, _, _ = estimate(table, {**cur, fam: v})
+            what = ("the family's reference" if r.get("reference") else
+                    "resolved" if r.get("resolved") else "not resolved")
             out.append({"label": f"{key} {v:.3g}", "set": {key: v},
-                        "error": {"K_re_final": e}, "cost_s": cost(fam, v) * 1.0,
-                        "basis": f"seed-ensemble tradeoff ({fam} {v:.3g}: "
-                                 + ("resolved" if r.get("resolved") else "not resolved") + ")"})
+                        "error": {"K_re_final": e}, "cost_s": cost({**cur, fam: v}),
+                        "basis": f"seed-ensemble tradeoff ({fam} {v:.3g}: {what})"})
     return out
