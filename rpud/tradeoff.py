@@ -274,9 +274,14 @@ def timing_check(rows: list[dict], call_wall_s: float) -> str | None:
 
 def _ship(stage: str, result: dict, info: dict, echo) -> str | None:
     """Write the stage's accuracy-table entry from this call's result; the file written."""
+    msg = None
     if stage not in SHIPS:
         msg = (f"{stage}: no ship function registered: its accuracy-table entry stays as it is "
                "(hand-built from its documentation)")
+    elif info["quick"]:
+        msg = (f"{stage}: --ship with --quick refused: the shipped table is measured by the full "
+               "sweep (the quick one has fewer, cheaper points); the entry stays as it is")
+    if msg:
         info["warnings"].append(msg)
         echo(f"    WARNING: {msg}")
         return None

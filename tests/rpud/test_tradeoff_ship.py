@@ -64,6 +64,14 @@ def test_stage_without_ship_function_is_reported(tmp_path, monkeypatch):
     assert not (tmp_path / "table.json").exists()
 
 
+def test_quick_sweep_is_not_shipped(tmp_path, monkeypatch):
+    monkeypatch.setenv("RPUD_ACCURACY_TABLE", str(tmp_path / "table.json"))
+    monkeypatch.setitem(tradeoff.SWEEPS, "chips", (__name__, "toy_chips_sweep"))
+    monkeypatch.setitem(tradeoff.SHIPS, "chips", ("chips.tradeoff", "table_entry"))
+    out = tradeoff.run(["chips"], tmp_path / "t", ship=True, quick=True, echo=lambda s: None)
+    assert out["chips"]["shipped"] is None and not (tmp_path / "table.json").exists()
+
+
 def toy_rows(quick: bool = False) -> list[dict]:
     import time
     t0 = time.perf_counter()
