@@ -93,7 +93,9 @@ def pareto(rows: list[dict]) -> list[bool]:
 
 
 def _point(r: dict) -> str:
-    return f"'{r['label']}' ({r['wall_s']:.3g} s, error {r['error']:.2g})"
+    tag = ("; within the seed-scatter floor" if "resolved" in r and r["error"] > 0
+           and not _truthy(r.get("resolved")) else "")
+    return f"'{r['label']}' ({r['wall_s']:.3g} s, error {r['error']:.2g}{tag})"
 
 
 def _relation(r: dict, d: dict) -> str:

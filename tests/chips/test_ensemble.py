@@ -112,3 +112,34 @@ def test_cache_key_depends_on_every_parameter():
     assert len(keys) == len({id(s) for s in sets}) - (sum(s["default"] for s in sets) - 1)
     p = Params(threads=1)
     assert CT._key(p, sets[0]["sec"], 11) != CT._key(p, sets[0]["sec"], 12)
+
+
+class Stopped(Exception):
+    pass
+
+
+def test_runs_are_cached_and_a_stopped_sweep_resumes(tmp_path, monkeypatch):
+    calls, stop = [], [5]
+
+    def fake_run(params, sec, seed):
+        calls.append(seed)
+        if len(calls) == stop[0]:
+            raise Stopped                         # the sweep is stopped mid-way
+        return {"seed": seed, "t": [0.0, sec.t_end], "K_re": [0.0, 0.4 + 0.01 * seed],
+                "wall_s": 0.1, "cpu_s": 0.1, "n_chips": 10, "K_re_final": 0.4 + 0.01 * seed}
+
+    monkeypatch.setattr(CT, "_run", fake_run)
+    monkeypatch.setattr(CT, "_warm_up", lambda echo: None)
+    n = len({CT._key(s["params"], s["sec"], None) for s in CT.settings(True)}) * 2
+    with pytest.raises(Stopped):
+        CT.run_ensembles(True, tmp_path, seeds=(1, 2), echo=lambda s: None)
+    assert len(list(tmp_path.glob("*.json"))) == 4      # the 4 finished runs are kept
+    calls.clear()
+    stop[0] = -1
+    ens = CT.run_ensembles(True, tmp_path, seeds=(1, 2), echo=lambda s: None)
+    assert len(calls) == n - 4                          # goes on where it stopped
+    calls.clear()
+    CT.run_ensembles(True, tmp_path, seeds=(1, 2), echo=lambda s: None)
+    assert calls == []                                  # finished: nothing re-run
+    rows = CT.analyse(ens)["rows"]
+    assert all(r["n_seeds"] == 2 for r in rows)
