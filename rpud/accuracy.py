@@ -13,7 +13,8 @@ docs/architecture.md):
   cost, from the stage's entry of the shipped table plus its cheap indicators.
 
 ``table`` is the stage's entry of ``rpud/accuracy_table.json`` (measured tradeoff data; each
-entry names its source; ``rpud tradeoff STAGE --ship`` re-measures it) or of the file named by
+entry names its source; ``rpud tradeoff STAGE --ship`` re-measures it for chips and transducer,
+:func:`write_entry`; impact and rotary are hand-built from their docs) or of the file named by
 ``$RPUD_ACCURACY_TABLE``.
 
 The choice (:func:`choose`): an option's error is the largest over its key figures; the cheapest

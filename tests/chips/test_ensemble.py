@@ -143,3 +143,14 @@ def test_runs_are_cached_and_a_stopped_sweep_resumes(tmp_path, monkeypatch):
     assert calls == []                                  # finished: nothing re-run
     rows = CT.analyse(ens)["rows"]
     assert all(r["n_seeds"] == 2 for r in rows)
+
+
+@pytest.mark.slow
+def test_quick_sweep_runs_every_setting_over_its_seeds(tmp_path):
+    """The real (quick) ensemble sweep: ~1 min on the shared machine."""
+    res = CT.sweep(quick=True, cache_dir=tmp_path, echo=lambda s: None)
+    assert {r["n_seeds"] for r in res["rows"]} == {len(CT.QUICK_SEEDS)}
+    assert all(math.isfinite(r["ci_hw"]) and r["ci_hw"] >= 0 for r in res["rows"])
+    assert all(r["error"] == 0 for r in res["rows"] if r["reference"])
+    again = CT.sweep(quick=True, cache_dir=tmp_path, echo=lambda s: None)   # from the cache
+    assert [r["diff"] for r in again["rows"]] == [r["diff"] for r in res["rows"]]
