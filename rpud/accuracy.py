@@ -13,7 +13,8 @@ docs/architecture.md):
   cost, from the stage's entry of the shipped table plus its cheap indicators.
 
 ``table`` is the stage's entry of ``rpud/accuracy_table.json`` (measured tradeoff data; each
-entry names its source; ``rpud tradeoff STAGE --ship`` re-measures it) or of the file named by
+entry names its source; ``rpud tradeoff STAGE --ship`` re-measures it for chips and transducer,
+:func:`write_entry`; impact and rotary are hand-built from their docs) or of the file named by
 ``$RPUD_ACCURACY_TABLE``.
 
 The choice (:func:`choose`): an option's error is the largest over its key figures; the cheapest
@@ -44,6 +45,19 @@ def load_table() -> dict:
         return json.loads(table_path().read_text())
     except (OSError, ValueError):
         return {}
+
+
+def write_entry(stage: str, entry: dict, path: Path | None = None) -> Path:
+    """Replace ``stage``'s entry of the table (``rpud tradeoff STAGE --ship``); the others are
+    kept. Written atomically to ``path`` (default :func:`table_path`)."""
+    from .io import atomic_write_text
+    path = Path(path) if path is not None else table_path()
+    try:
+        tab = json.loads(path.read_text())
+    except (OSError, ValueError):
+        tab = {}
+    tab[stage] = entry
+    return atomic_write_text(path, json.dumps(tab, indent=1) + "\n")
 
 
 def module(stage: str):
