@@ -149,7 +149,8 @@ class MeshAugerWall(AugerWall):
         lo, inv_h, dims, cell_start, cell_tris = self.grid
         km.mesh_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
                        self.scratch, self.tri, self.comp, lo, inv_h, dims, cell_start,
-                       cell_tris, self.phi, self.ztool, self.omega, self.zdot, self.material,
+                       cell_tris, self.phi, self.ztool, self.omega, self.omega_roll, self.zdot,
+                       self.material,
                        sim.ptab, sim._rolling_code, sim.dt, f, t)
 
     def overlaps(self, x, r) -> np.ndarray:

@@ -21,6 +21,7 @@ ROLLING = ("epsd2", "cdt", "off")
 FIDELITIES = ("spheres", "clumps", "bonded")
 #: the auger surface of the transport scene (chips/mesh_wall.py)
 AUGER_SURFACES = ("analytic", "mesh")
+WALL_ROLLING = ("relative", "absolute")
 #: chip particles of the repose scene
 SHAPES = ("spheres", "clumps")
 #: the three spheres of a clump or bonded chip: on an equilateral triangle or a line
@@ -302,6 +303,12 @@ class Transport(ChipSizes):
                                  "distance from the analytic surface is within this fraction of "
                                  "the smallest chip radius d_min/2 (the peer export's rule, "
                                  "chips/peer/mesh.py)", "issue 15", gt=0.0, le=1.0)
+    wall_rolling: str = field(default="relative", metadata={
+        "choices": WALL_ROLLING,
+        "doc": "the rolling model on the auger sees the chip's spin relative to the turning "
+               "tool's (relative: frame-invariant, the default) or the chip's absolute spin "
+               "(absolute: what LIGGGHTS-PUBLIC 3.8 does on a moving mesh; a diagnostic to "
+               "reproduce it, docs/chips_peer.md Causes)", "source": "issue 15"})
     mesh_file: str = field(default="", metadata={
         "doc": "mesh auger: an ASCII STL of the auger in the tool frame (the auger.stl of "
                "`rpud export liggghts`) instead of the mesh built by mesh_fraction (empty = "

@@ -13,6 +13,12 @@ from .kernels.contact import N_HIST
 
 
 class AugerWall:
+    #: the rolling model sees the chip's spin relative to the tool's (True: frame-invariant,
+    #: rpud's rule) or the chip's absolute spin (False: LIGGGHTS-PUBLIC 3.8's wall contacts,
+    #: whose surface model passes only the particle's omega to the rolling model; a
+    #: diagnostic, chips.transport.wall_rolling = "absolute", docs/chips_peer.md Causes)
+    roll_wall_spin = True
+
     def __init__(self, geom: A.AugerGeometry, motion, material: int):
         self.geom = geom
         self.g = A.pack_auger(geom)
@@ -35,6 +41,7 @@ class AugerWall:
         self.ztool = m.z(t)
         self.zdot = m.dz_dt(t)
         self.omega = m.omega_rad_s
+        self.omega_roll = self.omega if self.roll_wall_spin else 0.0
 
     def rebuild(self, sim, perm):
         flags = np.zeros(sim.n, dtype=np.int8)
@@ -61,7 +68,8 @@ class AugerWall:
         """Add the auger's contact forces on the candidates to f, t (the analytic surface;
         `chips.mesh_wall.MeshAugerWall` overrides this with the triangle mesh)."""
         ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
-                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.zdot,
+                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.omega_roll,
+                        self.zdot,
                         self.material, sim.ptab, sim._rolling_code, sim.dt, f, t)
 
     def memory_bytes(self) -> int:

@@ -50,9 +50,12 @@ def auger_candidates(x, r, reach, ro, zlow, flags):
 
 
 @pjit
-def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, g, phi, ztool, omega, zdot, wmat,
-                 ptab, rolling, dt, f, t):
-    """Add the auger's contact forces on the candidate spheres to f, t."""
+def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, g, phi, ztool, omega, omega_roll,
+                 zdot, wmat, ptab, rolling, dt, f, t):
+    """Add the auger's contact forces on the candidate spheres to f, t. The rolling model
+    sees the chip's spin relative to the wall's, w - omega_roll e_z (omega_roll = omega, the
+    frame-invariant rule; 0 = the chip's absolute spin, LIGGGHTS-PUBLIC 3.8's wall rule:
+    `chips.tool.AugerWall.roll_wall_spin`)."""
     for q in prange(cand.shape[0]):
         i = cand[q]
         xt, yt, zt = A.world_to_tool(x[i, 0], x[i, 1], x[i, 2], phi, ztool)
@@ -72,7 +75,7 @@ def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, g, phi, ztool, omega,
                 ahist, k, enx, eny, enz, out[c, 0],
                 v[i, 0] - vwx, v[i, 1] - vwy, v[i, 2] - vwz,
                 ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
-                w[i, 0], w[i, 1], w[i, 2] - omega,
+                w[i, 0], w[i, 1], w[i, 2] - omega_roll,
                 ri, m[i], ptab[a, wmat, 0], ptab[a, wmat, 1], ptab[a, wmat, 2],
                 ptab[a, wmat, 3], ptab[a, wmat, 4], rolling, dt)
             f[i, 0] += F0

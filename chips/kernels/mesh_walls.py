@@ -254,9 +254,11 @@ def contact_normal(px, py, pz, ri, row, tri):
 
 @pjit
 def mesh_forces(x, v, w, r, m, mat, cand, ahist, scratch, tri, comp, lo, inv_h, dims,
-                cell_start, cell_tris, phi, ztool, omega, zdot, wmat, ptab, rolling, dt, f, t):
+                cell_start, cell_tris, phi, ztool, omega, omega_roll, zdot, wmat, ptab, rolling,
+                dt, f, t):
     """Add the mesh's contact forces on the candidate spheres to f, t (the tool turned by phi
-    about +z, moved by ztool; surface velocity Omega e_z x c + zdot e_z; `auger_walls`)."""
+    about +z, moved by ztool; surface velocity Omega e_z x c + zdot e_z; the rolling model on
+    w - omega_roll e_z; `auger_walls.auger_forces`)."""
     for q in prange(cand.shape[0]):
         i = cand[q]
         ri = r[i]
@@ -278,7 +280,7 @@ def mesh_forces(x, v, w, r, m, mat, cand, ahist, scratch, tri, comp, lo, inv_h, 
                 ahist, k, enx, eny, enz, delta,
                 v[i, 0] - vwx, v[i, 1] - vwy, v[i, 2] - vwz,
                 ri * w[i, 0], ri * w[i, 1], ri * w[i, 2],
-                w[i, 0], w[i, 1], w[i, 2] - omega,
+                w[i, 0], w[i, 1], w[i, 2] - omega_roll,
                 ri, m[i], ptab[a, wmat, 0], ptab[a, wmat, 1], ptab[a, wmat, 2],
                 ptab[a, wmat, 3], ptab[a, wmat, 4], rolling, dt)
             f[i, 0] += F0

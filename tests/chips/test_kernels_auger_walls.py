@@ -39,7 +39,7 @@ def _push(p_tool, g, omega=0.0, zdot=0.0, dt=1e-7):
                      np.zeros(1, np.int32), np.zeros(1, np.int64),
                      np.zeros((kaw.N_COMP, N_HIST)),
                      np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), g, PHI,
-                     ZTOOL, omega, zdot, 1, TAB, ROLLING_CODES["off"], dt, f, t)
+                     ZTOOL, omega, omega, zdot, 1, TAB, ROLLING_CODES["off"], dt, f, t)
     return x[0], f[0], t[0]
 
 

@@ -66,7 +66,7 @@ def push(points, triangles, comp, centre, radius):
     km.mesh_forces(x, np.zeros((1, 3)), np.zeros((1, 3)), np.array([radius]), m,
                    np.zeros(1, np.int32), np.zeros(1, np.int64), hist,
                    np.zeros((1, N_COMP, km.SCRATCH_COLS)), tri, np.asarray(comp, np.int64),
-                   lo, inv_h, dims, cs, ct, 0.0, 0.0, 0.0, 0.0, 1, TAB,
+                   lo, inv_h, dims, cs, ct, 0.0, 0.0, 0.0, 0.0, 0.0, 1, TAB,
                    ROLLING_CODES["off"], 1e-7, f, t)
     best = np.zeros((N_COMP, km.SCRATCH_COLS))
     n = km.nearest_per_component(*centre, radius, tri, np.asarray(comp, np.int64), lo, inv_h,
@@ -208,15 +208,15 @@ def test_shaft_edge_contact_of_the_turning_tool_equals_the_analytic_wall(handedn
             np.zeros(1, np.int64), np.zeros((N_COMP, N_HIST)))
     fa, ta = np.zeros((1, 3)), np.zeros((1, 3))
     kaw.auger_forces(*args, np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)),
-                     pack_auger(geom), phi, ztool, omega, zdot, 1, TAB, ROLLING_CODES["off"],
+                     pack_auger(geom), phi, ztool, omega, omega, zdot, 1, TAB, ROLLING_CODES["off"],
                      1e-7, fa, ta)
     args = args[:7] + (np.zeros((N_COMP, N_HIST)),)
     tri = km.pack_triangles(p, tri_idx)
     lo, inv_h, dims, cs, ct = km.bin_triangles(tri, RS, 0.5 * RS)
     fm, tm = np.zeros((1, 3)), np.zeros((1, 3))
     km.mesh_forces(*args, np.zeros((1, N_COMP, km.SCRATCH_COLS)), tri,
-                   np.asarray(comp, np.int64), lo, inv_h, dims, cs, ct, phi, ztool, omega, zdot,
-                   1, TAB, ROLLING_CODES["off"], 1e-7, fm, tm)
+                   np.asarray(comp, np.int64), lo, inv_h, dims, cs, ct, phi, ztool, omega, omega,
+                   zdot, 1, TAB, ROLLING_CODES["off"], 1e-7, fm, tm)
     scale = hertz(DELTA, RS)
     # the one contact is the shaft's: its normal (radial, turned by phi) force is Hertz (the
     # wall moves tangentially there: v_n = 0, no normal damping)

@@ -67,13 +67,19 @@ def auger_wall(world, motion, material, measured=True):
     if not measured:
         return AugerWall(world.geom, motion, material)
     if world.mesh is None:
-        return MeasuredAugerWall(world.geom, motion, material)
-    return MeasuredMeshAugerWall(world.geom, motion, material, mesh=world.mesh)
+        aug = MeasuredAugerWall(world.geom, motion, material)
+    else:
+        aug = MeasuredMeshAugerWall(world.geom, motion, material, mesh=world.mesh)
+    aug.roll_wall_spin = world.roll_wall_spin
+    return aug
 
 
 def restore_auger_wall(world, motion, material, arr):
     """`auger_wall` of a run as its checkpoint arrays `arr` saved it."""
     if world.mesh is None:
-        return MeasuredAugerWall.from_checkpoint(world.geom, motion, material, arr)
-    return MeasuredMeshAugerWall.from_checkpoint(world.geom, motion, material, arr,
-                                                 mesh=world.mesh)
+        aug = MeasuredAugerWall.from_checkpoint(world.geom, motion, material, arr)
+    else:
+        aug = MeasuredMeshAugerWall.from_checkpoint(world.geom, motion, material, arr,
+                                                    mesh=world.mesh)
+    aug.roll_wall_spin = world.roll_wall_spin
+    return aug

@@ -32,6 +32,7 @@ class World:
     z_top: float
     h_fill: float = 0.0   #: height of the packing's insertion column, fill_factor h_bed
     mesh: object = None   #: chips.mesh_wall.AugerMesh when transport.auger_surface = "mesh"
+    roll_wall_spin: bool = True   #: transport.wall_rolling == "relative" (chips.tool.AugerWall)
 
     def packing_cylinders(self) -> np.ndarray:
         """The borehole wall of the packing: the run's, extended up to the insertion column's
@@ -77,7 +78,8 @@ def build_world(params, sec: Transport, auger: Auger, motion) -> World:
     cyl = np.zeros((1, CY_COLS))
     cyl[0] = [0.0, 0.0, r_hole, 1.0, -sec.d_max, z_top, 0.0, MAT_ROCK]
     return World(geom, mats, ptab, planes, cyl, r_hole, z_exit, z_top,
-                 sec.fill_factor * sec.h_bed, auger_mesh(sec, geom, z_top, motion))
+                 sec.fill_factor * sec.h_bed, auger_mesh(sec, geom, z_top, motion),
+                 sec.wall_rolling == "relative")
 
 
 def auger_mesh(sec: Transport, geom, z_top: float, motion):
