@@ -30,6 +30,7 @@ import numpy as np
 from .kernels import auger as KA
 from .kernels import mesh_walls as km
 from .kernels.auger_walls import N_COMP
+from .kernels.contact import N_HIST
 from .tool import AugerWall
 
 #: chips.kernels.auger surface id -> contact component (auger_walls.component_of)
@@ -118,6 +119,19 @@ def stl_auger_mesh(path, geom) -> AugerMesh:
 class MeshAugerWall(AugerWall):
     """The moving auger as the triangle mesh `mesh` (module docstring)."""
 
+    #: > 0: reset a contact's history when its nearest triangle turns by more than this angle
+    #: (deg; LIGGGHTS' mesh-history rule, a diagnostic: chips.transport.mesh_history_reset_deg,
+    #: kernels.mesh_walls.mesh_forces); set before the first rebuild
+    reset_deg = 0.0
+
+    @property
+    def hist_cols(self) -> int:
+        return N_HIST + 1 if self.reset_deg > 0.0 else N_HIST
+
+    @property
+    def reset_cos(self) -> float:
+        return math.cos(math.radians(self.reset_deg)) if self.reset_deg > 0.0 else -2.0
+
     def __init__(self, geom, motion, material: int, *, mesh: AugerMesh):
         super().__init__(geom, motion, material)
         self.mesh = mesh
@@ -150,8 +164,7 @@ class MeshAugerWall(AugerWall):
         km.mesh_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
                        self.scratch, self.tri, self.comp, lo, inv_h, dims, cell_start,
                        cell_tris, self.phi, self.ztool, self.omega, self.omega_roll, self.zdot,
-                       self.material,
-                       sim.ptab, sim._rolling_code, sim.dt, f, t)
+                       self.material, sim.ptab, sim._rolling_code, sim.dt, self.reset_cos, f, t)
 
     def overlaps(self, x, r) -> np.ndarray:
         """Deepest overlap of each sphere (x (n, 3) world, r (n,)) with the mesh now."""

@@ -303,6 +303,14 @@ class Transport(ChipSizes):
                                  "distance from the analytic surface is within this fraction of "
                                  "the smallest chip radius d_min/2 (the peer export's rule, "
                                  "chips/peer/mesh.py)", "issue 15", gt=0.0, le=1.0)
+    mesh_history_reset_deg: float = param(0.0, "deg", "mesh auger, a diagnostic of "
+                                          "LIGGGHTS-PUBLIC 3.8's mesh contact history: a chip's "
+                                          "tangential and rolling history is reset when its "
+                                          "nearest triangle changes to one whose normal turns by "
+                                          "more than this angle (LIGGGHTS' curvature, default "
+                                          "0.256 deg); 0 = never (the history survives "
+                                          "triangle-to-triangle sliding, docs/chips_peer.md)",
+                                          "issue 15", ge=0.0, le=90.0)
     wall_rolling: str = field(default="relative", metadata={
         "choices": WALL_ROLLING,
         "doc": "the rolling model on the auger sees the chip's spin relative to the turning "

@@ -18,6 +18,7 @@ class AugerWall:
     #: whose surface model passes only the particle's omega to the rolling model; a
     #: diagnostic, chips.transport.wall_rolling = "absolute", docs/chips_peer.md Causes)
     roll_wall_spin = True
+    hist_cols = N_HIST    #: history columns per contact slot
 
     def __init__(self, geom: A.AugerGeometry, motion, material: int):
         self.geom = geom
@@ -47,7 +48,7 @@ class AugerWall:
         flags = np.zeros(sim.n, dtype=np.int8)
         ka.auger_candidates(sim.x, sim.r, sim.skin, self.ro, self.zlow, flags)
         cand = np.flatnonzero(flags).astype(np.int64)
-        ahist = np.zeros((cand.size * ka.N_COMP, N_HIST))
+        ahist = np.zeros((cand.size * ka.N_COMP, self.hist_cols))
         if self.cand.size and perm is not None:
             old_slot = np.full(sim.n, -1, dtype=np.int64)
             old_slot[self.cand] = np.arange(self.cand.size)

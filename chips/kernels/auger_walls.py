@@ -95,7 +95,7 @@ def remap_auger_history(cand, ahist, old_slot_of, perm, old_ahist):
     for q in range(cand.shape[0]):
         o = old_slot_of[perm[cand[q]]]
         for comp in range(N_COMP):
-            for c in range(N_HIST):
+            for c in range(ahist.shape[1]):
                 ahist[q * N_COMP + comp, c] = old_ahist[o * N_COMP + comp, c] if o >= 0 else 0.0
 
 

@@ -52,7 +52,7 @@ import numpy as np
 from .._jit import njit, pjit, prange
 from . import auger as A
 from .auger_walls import N_COMP
-from .contact import clear_history, sphere_contact
+from .contact import N_HIST, clear_history, sphere_contact
 
 TRI_COLS = 16          #: a(3) b(3) c(3) centroid(3) bounding radius(1) unit normal(3)
 T_A, T_B, T_C, T_G, T_RHO, T_N = 0, 3, 6, 9, 12, 13
@@ -255,10 +255,18 @@ def contact_normal(px, py, pz, ri, row, tri):
 @pjit
 def mesh_forces(x, v, w, r, m, mat, cand, ahist, scratch, tri, comp, lo, inv_h, dims,
                 cell_start, cell_tris, phi, ztool, omega, omega_roll, zdot, wmat, ptab, rolling,
-                dt, f, t):
+                dt, reset_cos, f, t):
     """Add the mesh's contact forces on the candidate spheres to f, t (the tool turned by phi
     about +z, moved by ztool; surface velocity Omega e_z x c + zdot e_z; the rolling model on
-    w - omega_roll e_z; `auger_walls.auger_forces`)."""
+    w - omega_roll e_z; `auger_walls.auger_forces`).
+
+    A diagnostic of LIGGGHTS-PUBLIC 3.8's mesh history (fix contact/history/mesh keys it by
+    (particle, triangle) and carries it to a newly touched triangle only from a coplanar
+    neighbour): when `ahist` has a column N_HIST (1 + the slot's last nearest triangle, 0 =
+    none), a slot whose nearest triangle changes to one whose unit normal n satisfies
+    |n_old . n_new| < reset_cos starts from an empty history (spring and rolling torque 0).
+    Without that column the history lives in the slot whatever the triangle (the default)."""
+    track = ahist.shape[1] > N_HIST
     for q in prange(cand.shape[0]):
         i = cand[q]
         ri = r[i]
@@ -271,7 +279,16 @@ def mesh_forces(x, v, w, r, m, mat, cand, ahist, scratch, tri, comp, lo, inv_h, 
             k = q * N_COMP + c
             if best[c, 4] < 0.0:
                 clear_history(ahist, k)
+                if track:
+                    ahist[k, N_HIST] = 0.0
                 continue
+            if track:
+                j, j0 = int(best[c, 4]), int(ahist[k, N_HIST]) - 1
+                if j0 >= 0 and j0 != j and abs(tri[j0, T_N] * tri[j, T_N]
+                                               + tri[j0, T_N + 1] * tri[j, T_N + 1]
+                                               + tri[j0, T_N + 2] * tri[j, T_N + 2]) < reset_cos:
+                    clear_history(ahist, k)
+                ahist[k, N_HIST] = j + 1.0
             delta, nx, ny, nz = contact_normal(px, py, pz, ri, best[c], tri)
             enx, eny, enz = A.tool_to_world_vec(nx, ny, nz, phi)
             cx, cy, cz = A.tool_to_world(best[c, 1], best[c, 2], best[c, 3], phi, ztool)

@@ -67,7 +67,7 @@ def push(points, triangles, comp, centre, radius):
                    np.zeros(1, np.int32), np.zeros(1, np.int64), hist,
                    np.zeros((1, N_COMP, km.SCRATCH_COLS)), tri, np.asarray(comp, np.int64),
                    lo, inv_h, dims, cs, ct, 0.0, 0.0, 0.0, 0.0, 0.0, 1, TAB,
-                   ROLLING_CODES["off"], 1e-7, f, t)
+                   ROLLING_CODES["off"], 1e-7, -2.0, f, t)
     best = np.zeros((N_COMP, km.SCRATCH_COLS))
     n = km.nearest_per_component(*centre, radius, tri, np.asarray(comp, np.int64), lo, inv_h,
                                  dims, cs, ct, best)
@@ -216,7 +216,7 @@ def test_shaft_edge_contact_of_the_turning_tool_equals_the_analytic_wall(handedn
     fm, tm = np.zeros((1, 3)), np.zeros((1, 3))
     km.mesh_forces(*args, np.zeros((1, N_COMP, km.SCRATCH_COLS)), tri,
                    np.asarray(comp, np.int64), lo, inv_h, dims, cs, ct, phi, ztool, omega, omega,
-                   zdot, 1, TAB, ROLLING_CODES["off"], 1e-7, fm, tm)
+                   zdot, 1, TAB, ROLLING_CODES["off"], 1e-7, -2.0, fm, tm)
     scale = hertz(DELTA, RS)
     # the one contact is the shaft's: its normal (radial, turned by phi) force is Hertz (the
     # wall moves tangentially there: v_n = 0, no normal damping)

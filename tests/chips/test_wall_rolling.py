@@ -80,7 +80,7 @@ def _torques(omega_roll):
     fm, tm = np.zeros((1, 3)), np.zeros((1, 3))
     km.mesh_forces(*base, np.zeros((N_COMP, N_HIST)), np.zeros((1, N_COMP, km.SCRATCH_COLS)),
                    tri, np.asarray(mesh.component, np.int64), lo, inv_h, dims, cs, ct, phi,
-                   ztool, omega, om_r, zdot, 1, TAB, roll, DT, fm, tm)
+                   ztool, omega, om_r, zdot, 1, TAB, roll, DT, -2.0, fm, tm)
     return omega, (fa[0], ta[0]), (fm[0], tm[0])
 
 

@@ -70,6 +70,7 @@ def auger_wall(world, motion, material, measured=True):
         aug = MeasuredAugerWall(world.geom, motion, material)
     else:
         aug = MeasuredMeshAugerWall(world.geom, motion, material, mesh=world.mesh)
+        aug.reset_deg = world.mesh_reset_deg
     aug.roll_wall_spin = world.roll_wall_spin
     return aug
 
@@ -81,5 +82,6 @@ def restore_auger_wall(world, motion, material, arr):
     else:
         aug = MeasuredMeshAugerWall.from_checkpoint(world.geom, motion, material, arr,
                                                     mesh=world.mesh)
+        aug.reset_deg = world.mesh_reset_deg
     aug.roll_wall_spin = world.roll_wall_spin
     return aug

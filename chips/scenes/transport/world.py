@@ -33,6 +33,7 @@ class World:
     h_fill: float = 0.0   #: height of the packing's insertion column, fill_factor h_bed
     mesh: object = None   #: chips.mesh_wall.AugerMesh when transport.auger_surface = "mesh"
     roll_wall_spin: bool = True   #: transport.wall_rolling == "relative" (chips.tool.AugerWall)
+    mesh_reset_deg: float = 0.0   #: transport.mesh_history_reset_deg (chips.mesh_wall)
 
     def packing_cylinders(self) -> np.ndarray:
         """The borehole wall of the packing: the run's, extended up to the insertion column's
@@ -79,7 +80,7 @@ def build_world(params, sec: Transport, auger: Auger, motion) -> World:
     cyl[0] = [0.0, 0.0, r_hole, 1.0, -sec.d_max, z_top, 0.0, MAT_ROCK]
     return World(geom, mats, ptab, planes, cyl, r_hole, z_exit, z_top,
                  sec.fill_factor * sec.h_bed, auger_mesh(sec, geom, z_top, motion),
-                 sec.wall_rolling == "relative")
+                 sec.wall_rolling == "relative", sec.mesh_history_reset_deg)
 
 
 def auger_mesh(sec: Transport, geom, z_top: float, motion):
