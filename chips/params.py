@@ -329,6 +329,10 @@ class Transport(ChipSizes):
             raise ValueError(f"mesh_file = {self.mesh_file!r} with auger_surface = "
                              f"{self.auger_surface!r}: allowed: auger_surface = \"mesh\" (or "
                              "mesh_file = \"\")")
+        if self.mesh_history_reset_deg > 0 and self.auger_surface != "mesh":
+            raise ValueError(f"mesh_history_reset_deg = {self.mesh_history_reset_deg} with "
+                             f"auger_surface = {self.auger_surface!r}: allowed: auger_surface "
+                             "= \"mesh\" (or mesh_history_reset_deg = 0)")
 
 
 @dataclass(frozen=True)

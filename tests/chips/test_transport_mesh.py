@@ -54,6 +54,12 @@ def test_bad_mesh_input_names_the_key(tmp_path):
         T.Transport(mesh_file="a.stl")                   # with the analytic surface
     with pytest.raises(ValueError, match="mesh_fraction"):
         T.Transport(mesh_fraction=0.0)
+    with pytest.raises(ValueError, match="mesh_history_reset_deg"):
+        T.Transport(mesh_history_reset_deg=0.25)         # with the analytic surface
+    with pytest.raises(ValueError, match="mesh_history_reset_deg"):
+        T.Transport(auger_surface="mesh", mesh_history_reset_deg=-1.0)
+    with pytest.raises(ValueError, match="wall_rolling"):
+        T.Transport(wall_rolling="lab")
     with pytest.raises(ValueError, match="mesh_file"):
         _world(mesh_file=str(tmp_path / "missing.stl"))
 
