@@ -144,8 +144,9 @@ def sweep(quick: bool = False) -> list[dict]:
     for r in rows:
         default = r["fidelity"] == Params().fidelity
         out.append({"label": r["label"], "wall_s": r["wall_s"], "error": r["f_r_err"], "metric": "f_r",
-                    "default": default, "order": r["order"], "mesh_size_m": r["mesh_size_m"],
-                    "n_dofs": r["n_dofs"], "f_r_err": r["f_r_err"], "tip_err": r["tip_err"]})
+                    "default": default, "order": r.get("order"),
+                    "mesh_size_m": r.get("mesh_size_m"), "n_dofs": r.get("n_dofs"),
+                    "f_r_err": r["f_r_err"], "tip_err": r["tip_err"]})
         out.append({"label": r["label"], "wall_s": r["wall_s"], "error": r["tip_err"],
                     "metric": "tip amplitude", "default": False})
     return out
