@@ -199,13 +199,18 @@ class Simulation:
                                  f"{r[k]:.4g} m (less overlap_tolerance)")
 
     def _check_escape(self):
-        """Watchdog at each rebuild: every centre finite and inside the domain (if one is set)."""
-        bad = np.flatnonzero(~np.all(np.isfinite(self.x), axis=1))
-        if bad.size:
+        """Watchdog at each rebuild: every centre finite and inside the domain (if one is set).
+        The bounding box answers the common case (all inside); the particle is searched only
+        when it fails."""
+        lo_x, hi_x = self.x.min(axis=0), self.x.max(axis=0)
+        if not (np.all(np.isfinite(lo_x)) and np.all(np.isfinite(hi_x))):
+            bad = np.flatnonzero(~np.all(np.isfinite(self.x), axis=1))
             raise BlowUpError(self.step_count, f"particle {self.ids[bad[0]]} has a non-finite "
                               "position")
         if self.domain is not None and self.step_count > 0:
             lo, hi = self.domain
+            if np.all(lo_x >= lo - self.skin) and np.all(hi_x <= hi + self.skin):
+                return
             out = np.flatnonzero(np.any((self.x < lo - self.skin) | (self.x > hi + self.skin),
                                         axis=1))
             if out.size:
@@ -222,15 +227,17 @@ class Simulation:
         """Re-sort particles by cell, build the neighbour list, carry the contact history."""
         self._check_escape()
         perm, rowptr, nbr = kn.sorted_list(self.x, self.r, self.skin, self.cell_size, self.half)
-        for name in ("x", "v", "w", "f", "t", "r", "mat", "m", "inv_m", "inertia", "inv_i",
-                     "ids"):
-            setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
+        (self.x, self.v, self.w, self.f, self.t, self.r, self.mat, self.m, self.inv_m,
+         self.inertia, self.inv_i, self.ids) = kn.gather_state(
+            perm, self.x, self.v, self.w, self.f, self.t, self.r, self.mat, self.m, self.inv_m,
+            self.inertia, self.inv_i, self.ids)
         hist = np.zeros((nbr.size, kc.N_HIST))
         if carry_history and self.hist.size:
             kn.remap_history(rowptr, nbr, hist, self.rowptr, self.nbr, self.hist,
-                             perm.astype(np.int64), self._list_half)
+                             perm, self._list_half)
         self.rowptr, self.nbr, self.hist = rowptr, nbr, hist
-        self.touch = np.any(hist != 0.0, axis=1).astype(np.uint8)
+        self.touch = np.empty(nbr.size, dtype=np.uint8)
+        kn.touched_slots(hist, self.touch)
         # wall list: walls within r + skin of each sphere
         counts = np.empty(self.n, dtype=np.int64)
         kw.count_wall_candidates(self.x, self.r, self.planes, self.cylinders, self.skin, counts)
@@ -242,7 +249,7 @@ class Simulation:
         whist = np.zeros((wnbr.size, kc.N_HIST))
         if carry_history and self.whist.size:
             kw.remap_wall_history(wrowptr, wnbr, whist, self.wrowptr, self.wnbr, self.whist,
-                                  perm.astype(np.int64))
+                                  perm)
         self.wrowptr, self.wnbr, self.whist = wrowptr, wnbr, whist
         self._plan_blocks()
         for hook in self._hooks():

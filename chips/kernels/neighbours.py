@@ -111,26 +111,97 @@ def build_cells(x: np.ndarray, cell: float, max_cells: int = 1 << 24):
     return lo, 1.0 / cell, dims
 
 
+@njit
+def sort_by_cell(x, r, lo0, lo1, lo2, inv_cell, n0, n1, n2, cellstart, perm, xs, rs):
+    """Stable counting sort of the particles by linear cell index (`cell_keys`; the order of
+    np.argsort(keys, kind="stable")): perm[new] = old index, cellstart[c] = first sorted
+    particle of cell c (n0 n1 n2 + 1 prefix offsets), xs = x[perm], rs = r[perm]."""
+    n = x.shape[0]
+    nc = cellstart.shape[0] - 1
+    keys = np.empty(n, dtype=np.int64)
+    cell_keys(x, lo0, lo1, lo2, inv_cell, n0, n1, n2, keys)
+    cellstart[:] = 0
+    for i in range(n):
+        cellstart[keys[i] + 1] += 1
+    for c in range(nc):
+        cellstart[c + 1] += cellstart[c]
+    cursor = cellstart[:nc].copy()
+    for i in range(n):
+        k = keys[i]
+        q = cursor[k]
+        cursor[k] = q + 1
+        perm[q] = i
+        xs[q, 0] = x[i, 0]
+        xs[q, 1] = x[i, 1]
+        xs[q, 2] = x[i, 2]
+        rs[q] = r[i]
+
+
 def sorted_list(x: np.ndarray, r: np.ndarray, skin: float, cell: float, half: bool):
     """Sort the particles by cell and list their pairs (module docstring): returns (perm,
     rowptr, nbr), perm[new] = old index, the CSR list in the sorted order (of x[perm])."""
     n = x.shape[0]
     lo, inv_cell, dims = build_cells(x, cell)
     n0, n1, n2 = (int(d) for d in dims)
-    keys = np.empty(n, dtype=np.int64)
-    cell_keys(x, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, keys)
-    perm = np.argsort(keys, kind="stable")
-    cellstart = np.zeros(n0 * n1 * n2 + 1, dtype=np.int64)
-    np.cumsum(np.bincount(keys, minlength=n0 * n1 * n2), out=cellstart[1:])
+    perm = np.empty(n, dtype=np.int64)
+    cellstart = np.empty(n0 * n1 * n2 + 1, dtype=np.int64)
+    xs = np.empty((n, 3))
+    rs = np.empty(n)
+    sort_by_cell(x, r, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, cellstart, perm, xs, rs)
     counts = np.empty(n, dtype=np.int64)
-    args = (np.ascontiguousarray(x[perm]), np.ascontiguousarray(r[perm]), skin, cellstart,
-            lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, half)
+    args = (xs, rs, skin, cellstart, lo[0], lo[1], lo[2], inv_cell, n0, n1, n2, half)
     rowptr = np.zeros(n + 1, dtype=np.int64)
     scan_neighbours(*args, False, counts, rowptr, np.zeros(0, dtype=np.int32))
     np.cumsum(counts, out=rowptr[1:])
     nbr = np.empty(int(rowptr[-1]), dtype=np.int32)
     scan_neighbours(*args, True, counts, rowptr, nbr)
     return perm, rowptr, nbr
+
+
+@pjit
+def gather_state(perm, x, v, w, f, t, r, mat, m, inv_m, inertia, inv_i, ids):
+    """The particle state re-ordered by perm (new[i] = old[perm[i]]) in one parallel pass:
+    (x, v, w, f, t, r, mat, m, inv_m, inertia, inv_i, ids)."""
+    n = perm.shape[0]
+    x2 = np.empty_like(x)
+    v2 = np.empty_like(v)
+    w2 = np.empty_like(w)
+    f2 = np.empty_like(f)
+    t2 = np.empty_like(t)
+    r2 = np.empty_like(r)
+    mat2 = np.empty_like(mat)
+    m2 = np.empty_like(m)
+    im2 = np.empty_like(inv_m)
+    in2 = np.empty_like(inertia)
+    ii2 = np.empty_like(inv_i)
+    ids2 = np.empty_like(ids)
+    for i in prange(n):
+        o = perm[i]
+        for d in range(3):
+            x2[i, d] = x[o, d]
+            v2[i, d] = v[o, d]
+            w2[i, d] = w[o, d]
+            f2[i, d] = f[o, d]
+            t2[i, d] = t[o, d]
+        r2[i] = r[o]
+        mat2[i] = mat[o]
+        m2[i] = m[o]
+        im2[i] = inv_m[o]
+        in2[i] = inertia[o]
+        ii2[i] = inv_i[o]
+        ids2[i] = ids[o]
+    return x2, v2, w2, f2, t2, r2, mat2, m2, im2, in2, ii2, ids2
+
+
+@pjit
+def touched_slots(hist, touch):
+    """touch[k] = 1 where slot k holds a non-zero history, else 0."""
+    for k in prange(hist.shape[0]):
+        on = 0
+        for c in range(hist.shape[1]):
+            if hist[k, c] != 0.0:
+                on = 1
+        touch[k] = on
 
 
 @njit

@@ -67,3 +67,39 @@ def test_sorted_by_cell_and_capped_grid():
     keys = np.empty(x.shape[0], dtype=np.int64)
     kn.cell_keys(x[perm], lo[0], lo[1], lo[2], inv_cell, *(int(d) for d in dims), keys)
     assert np.all(np.diff(keys) >= 0)
+
+
+def test_counting_sort_is_the_stable_argsort():
+    """sort_by_cell gives the order of a stable sort of the cell keys, the cell offsets of a
+    histogram, and the sorted copies of x and r."""
+    x, r = _cloud(n=300, seed=7)
+    x[::7] = x[3]               # ties: several particles in one cell keep their input order
+    lo, inv_cell, dims = kn.build_cells(x, 2 * r.max())
+    d = [int(v) for v in dims]
+    keys = np.empty(x.shape[0], dtype=np.int64)
+    kn.cell_keys(x, lo[0], lo[1], lo[2], inv_cell, *d, keys)
+    perm = np.empty(x.shape[0], dtype=np.int64)
+    cellstart = np.empty(int(np.prod(d)) + 1, dtype=np.int64)
+    xs, rs = np.empty_like(x), np.empty_like(r)
+    kn.sort_by_cell(x, r, lo[0], lo[1], lo[2], inv_cell, *d, cellstart, perm, xs, rs)
+    assert np.array_equal(perm, np.argsort(keys, kind="stable"))
+    assert np.array_equal(np.diff(cellstart), np.bincount(keys, minlength=cellstart.size - 1))
+    assert np.array_equal(xs, x[perm]) and np.array_equal(rs, r[perm])
+
+
+def test_gather_state_is_fancy_indexing():
+    rng = np.random.default_rng(3)
+    n = 50
+    perm = rng.permutation(n).astype(np.int64)
+    vec = [rng.normal(size=(n, 3)) for _ in range(5)]
+    sca = [rng.normal(size=n), rng.integers(0, 3, n).astype(np.int32)] + \
+        [rng.normal(size=n) for _ in range(4)] + [np.arange(n, dtype=np.int64)]
+    out = kn.gather_state(perm, *vec, *sca)
+    for a, b in zip(out, vec + sca):
+        assert a.dtype == b.dtype and np.array_equal(a, b[perm])
+    hist = np.zeros((6, 6))
+    hist[1, 5] = -1e-9
+    hist[4, 0] = 2.0
+    touch = np.empty(6, dtype=np.uint8)
+    kn.touched_slots(hist, touch)
+    assert touch.tolist() == [0, 1, 0, 0, 1, 0]
