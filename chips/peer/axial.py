@@ -114,7 +114,8 @@ fix vib all move/mesh mesh auger linear/variable v_v0 v_v0 v_vz
 """
 
 #: the run of a history deck: one `run` per segment (a full setup after chips were removed,
-#: `pre no` otherwise), the chips above the exit height removed at every sample step
+#: `pre no` otherwise), the chips above the exit height removed at every sample step; the deck
+#: ends with `chips.peer.liggghts.LAST_DUMP`
 RUN = """
 # ---- run: segment by segment; at a sample step remove the chips that left the flute --------
 run 0
@@ -132,10 +133,4 @@ if "${nrest} > 0" then "jump SELF last"
 print "PEER done"
 jump SELF end
 label last
-undump dchips
-dump dlast all custom 1 ${dump_dir}/chips_*.dump id type x y z vx vy vz radius mass
-dump_modify dlast sort id format "%d %d %.12g %.12g %.12g %.12g %.12g %.12g %.12g %.12g"
-run 0
-print "PEER done"
-label end
 """

@@ -235,7 +235,11 @@ jump SELF end
 # multiple of the sample interval)
 label last
 run ${nrest} post no
-undump dchips
+"""
+
+#: the end of every deck, after its `label last`: the final sample dump (the format
+#: `read_dump` reads) and the done mark
+LAST_DUMP = """undump dchips
 dump dlast all custom 1 ${dump_dir}/chips_*.dump id type x y z vx vy vz radius mass
 dump_modify dlast sort id format "%d %d %.12g %.12g %.12g %.12g %.12g %.12g %.12g %.12g"
 run 0
@@ -283,7 +287,7 @@ def deck_text(scene: PeerScene, mesh: M.PeerMesh, box, contact=None, axial=None)
         c = f"  # {comment}" if comment else ""
         head.append(f"variable {name:<{width}s} index {value}{c}")
     motion, run = (AX.MOTION, AX.RUN) if scene.has_history else (MOTION, RUN)
-    return "\n".join(head) + "\n" + BODY + motion + OUTPUT + run
+    return "\n".join(head) + "\n" + BODY + motion + OUTPUT + run + LAST_DUMP
 
 
 def export(scene: PeerScene, folder, fraction: float = 0.05, seg_steps: int | None = None
