@@ -17,6 +17,11 @@ and once with 2 threads / 2 ranks on a short rotation + vibration run.
 Long: 5-18 min of LIGGGHTS per simulated second of the fast scene on one core of a shared 2-core
 machine (its moving-mesh update dominates; docs/chips_peer.md); --jobs runs that many LIGGGHTS
 decks at once. Measured in docs/chips_peer.md: --t-end 0.2 --jobs 2 --no-scaling.
+
+Resume: every finished run (engine, motion, seed) is kept as OUT/results/<case>_<engine>.json,
+written atomically, with the settings it ran with; the same command run again (after a stop)
+reads the finished ones and runs only the others. A file whose settings differ from the new
+command's is ignored and rerun.
 """
 from __future__ import annotations
 
@@ -81,6 +86,27 @@ def run_rpud(params, scene=None):
     return {"t": out["t"], "k_re": out["K_re"], "mean_z": out["mean_z"],
             "rate": out["summary"]["particle_steps_per_s"],
             "wall": out["summary"]["run_wall_s"], "x0_diff": same}
+
+
+def cached(out, case, engine, key, fn):
+    """The result of fn() kept as OUT/results/<case>_<engine>.json (atomic write), reused when
+    its recorded key (the case's settings) equals this one's."""
+    path = out / "results" / f"{case}_{engine}.json"
+    if path.exists():
+        try:
+            d = json.loads(path.read_text())
+            if d.get("key") == key:
+                print(f"{engine} {case}: finished run read from {path}", flush=True)
+                return d["result"]
+        except (ValueError, KeyError):
+            pass
+    r = fn()
+    r = {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else v) for k, v in r.items()}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"key": key, "result": r}))
+    os.replace(tmp, path)
+    return r
 
 
 def at(series, t):
@@ -152,18 +178,22 @@ def main(argv=None):
     print(f"nproc {os.cpu_count()}, load {os.getloadavg()[0]:.1f}; preset {a.preset}, "
           f"t_end {a.t_end} s, seeds {a.seeds}, sets {a.sets}", flush=True)
     cases = [(m, s) for m in a.motions for s in a.seeds]
-    scenes, folders, params = {}, {}, {}
+    scenes, folders, params, keys = {}, {}, {}, {}
     for m, s in cases:
-        p = params_for(preset, case_sets(m, s, a.t_end, a.sets))
+        sets = case_sets(m, s, a.t_end, a.sets)
+        p = params_for(preset, sets)
         f = a.out / f"{m.replace('+', '_')}_seed{s}"
         scenes[m, s], folders[m, s], params[m, s] = export_case(f, p), f, p
+        keys[m, s] = {"preset": a.preset, "sets": sets}
         print(f"exported {f}: {scenes[m, s].n} chips, dt {scenes[m, s].dt:.4g} s", flush=True)
     results = {m: {} for m in a.motions}
     t0 = time.perf_counter()
     with ThreadPoolExecutor(max_workers=a.jobs) as pool:
-        futs = {c: pool.submit(run_liggghts, folders[c]) for c in cases}
+        futs = {c: pool.submit(cached, a.out, folders[c].name, "liggghts", keys[c],
+                               lambda c=c: run_liggghts(folders[c])) for c in cases}
         for c in cases:       # rpud runs here while LIGGGHTS runs in the pool
-            r = run_rpud(params[c], scenes[c])
+            r = cached(a.out, folders[c].name, "rpud", keys[c],
+                       lambda c=c: run_rpud(params[c], scenes[c]))
             results[c[0]][c[1]] = {"rpud": r}
             print(f"rpud {c}: K_re end {r['k_re'][-1]:.4f}, {r['rate']:.3g} p-steps/s, "
                   f"initial state differs by {r['x0_diff']:.3g} m", flush=True)
