@@ -94,9 +94,11 @@ class Tool:
     """Tool kinematics for the auger scenes when not coupled (see `chips.ToolMotion`)."""
 
     source: str = field(default="coupled", metadata={
-        "choices": ["prescribed", "coupled"],
+        "choices": ["prescribed", "coupled", "coupled_axial"],
         "doc": "coupled: the pipeline passes the impact stage's tool motion and the rotary "
                "stage's speed (`motion`; stand-alone runs fall back to the values below); "
+               "coupled_axial: the impact stage's axial motion only, the speed is speed_rpm "
+               "below (rpud study motions --tool-motion history: impact only = speed 0); "
                "prescribed: use the values below"})
     motion_shape: str = field(default="sinusoid", metadata={
         "choices": ["sinusoid", "history"],

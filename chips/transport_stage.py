@@ -30,7 +30,7 @@ def tool_motion(params, motion):
                              "without it")
     if getattr(tool, "motion_shape", "sinusoid") == "sinusoid" and motion.t_s is not None:
         motion = ToolMotion(motion.amplitude_m, motion.frequency_hz, motion.speed_rpm)
-    return motion, "coupled"
+    return motion, tool.source
 
 
 def solve_transport(params, motion, progress=None) -> dict:

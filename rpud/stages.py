@@ -52,8 +52,9 @@ def _coupled(stage: str, upstream: str, params: Any) -> bool:
         return _source(params.drive) == "coupled"
     if stage == "rotary":
         return _source(params.base) == "coupled"
-    if stage == "chips":
-        return params.scene == "transport" and _source(params.tool) == "coupled"
+    if stage == "chips":     # coupled_axial: the impact stage's axial motion, speed prescribed
+        wanted = ("coupled", "coupled_axial") if upstream == "impact" else ("coupled",)
+        return params.scene == "transport" and _source(params.tool) in wanted
     return False
 
 

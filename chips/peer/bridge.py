@@ -65,8 +65,9 @@ def scene_from_params(params, motion=None) -> PeerScene:
     notes = [f"tool motion: {source} (chips.tool.source = {params.tool.source!r}; speed "
              f"{m.speed_rpm:g} r/min in the drilling sense, lifting sense "
              f"{world.geom.lifting_sense:+d} about +z)"]
-    if params.tool.source == "coupled" and motion is None:
-        notes.append("chips.tool.source = 'coupled' but no upstream motion was given: the "
+    if params.tool.source != "prescribed" and motion is None:
+        notes.append(f"chips.tool.source = {params.tool.source!r} but no upstream motion was "
+                     "given: the "
                      "prescribed chips.tool values are exported (as a stand-alone `rpud chips` "
                      "run uses them)")
     if params.crushing.rule != "off":

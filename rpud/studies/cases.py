@@ -122,7 +122,10 @@ class PipelineRunner:
                 "chips_wall_s": float(s.get("wall_s", math.nan)),
                 # the case's health (issue 16): deepest contact, fastest chip, fines by cause
                 **{k: float(s[k]) for k in ("max_overlap_ratio", "v_max_m_s", "fines_fraction",
-                                            "K_re_intact_final") if k in s},
+                                            "K_re_intact_final", "tool_amplitude_m",
+                                            "tool_frequency_hz", "speed_rpm") if k in s},
+                # the tool motion the chips saw (coupled_axial cases: the impact stage's)
+                **{k: s[k] for k in ("tool_source", "tool_motion_shape") if k in s},
                 **({"crushed_by_cause": s["crushed_by_cause"]} if "crushed_by_cause" in s
                    else {})}
 

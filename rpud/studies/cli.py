@@ -47,6 +47,11 @@ def add_parsers(subparsers) -> None:
                         help="levels of one factor, e.g. speed=0,80,160,240 (repeatable)")
         sp.add_argument("--force", action="store_true", help="rerun every case, overwrite a finished study")
         sp.add_argument("--quiet", action="store_true", help="no progress line")
+        if name == "motions":
+            from .motions import TOOL_MOTIONS
+            sp.add_argument("--tool-motion", choices=list(TOOL_MOTIONS), default="sinusoid",
+                            help="axial motion of the vibrating cases: " + "; ".join(
+                                f"{k}: {v}" for k, v in TOOL_MOTIONS.items()))
 
 
 def _load(args) -> tuple[dict | None, dict]:
@@ -112,9 +117,10 @@ def dispatch(args) -> int | None:
                 raise ConfigError(f"{exc}\n(the study keys {', '.join(keys)} come from "
                                   "rpud/studies/factors.py)") from exc
             raise
+        extra = ({"tool_motion": args.tool_motion} if args.study == "motions" else {})
         summary = mod.run(runner, out, seeds=seeds, factor_levels=levels or None, executor=executor,
                           workers=workers, scheduler=scheduler, force=args.force,
-                          progress=False if args.quiet else None)
+                          progress=False if args.quiet else None, **extra)
     except (ConfigError, ValueError, RuntimeError) as exc:   # RunError is a RuntimeError
         print(f"rpud: error: {exc}", file=sys.stderr)
         return 2

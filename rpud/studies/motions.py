@@ -4,6 +4,8 @@ Same scene, same packing seeds; "impact only" zeroes the speed, "rotary only" ze
 impact amplitude (:data:`rpud.studies.factors.MOTIONS`), everything else at the study
 reference. Outputs: ``motions.csv`` (final K_re per motion: mean, std, min, max over seeds, and
 every seed), ``k_re_curves_motions.png`` (mean K_re(t) with a +-1 std band per motion).
+``tool_motion = "history"`` (``--tool-motion history``) puts the impact stage's sampled tool
+history on the two vibrating motions instead of the prescribed sinusoid (:data:`TOOL_MOTIONS`).
 """
 from __future__ import annotations
 
@@ -18,9 +20,31 @@ from .common import figure, finals, finish, mean_curve, payloads, prepare_study_
 KIND = "motions"
 
 
-def make_cases(seeds: int) -> list[Case]:
-    return [Case.make(f"{m} seed {s}", F.factor_overrides(zeroed), s, motion=m, rep=s)
-            for m, zeroed in F.MOTIONS.items() for s in range(1, seeds + 1)]
+#: --tool-motion: the axial tool motion of the two motions that vibrate
+TOOL_MOTIONS = {
+    "sinusoid": "the prescribed sinusoid (chips.tool.amplitude, chips.tool.frequency)",
+    "history": "the impact stage's sampled z_tool(t) (chips.tool.source = 'coupled_axial', "
+               "motion_shape = 'history'; the pipeline solves transducer -> impact first); the "
+               "speed stays chips.tool.speed_rpm",
+}
+#: the overrides that put the impact stage's history on the tool (rpud.stages couples chips to
+#: impact only; the rotation stays prescribed so the motions differ in the axial motion alone)
+HISTORY = {"chips.tool.source": "coupled_axial", "chips.tool.motion_shape": "history"}
+
+
+def make_cases(seeds: int, tool_motion: str = "sinusoid") -> list[Case]:
+    """Every motion x seed. With ``tool_motion = "history"`` the vibrating motions (amplitude
+    not zeroed) take the impact stage's history; "rotary only" has no axial motion either way
+    (amplitude 0, prescribed), so it is the same case as in the sinusoid study."""
+    if tool_motion not in TOOL_MOTIONS:
+        raise ValueError(f"--tool-motion {tool_motion!r}: allowed: {', '.join(TOOL_MOTIONS)}")
+    out = []
+    for m, zeroed in F.MOTIONS.items():
+        ov = F.factor_overrides(zeroed)
+        if tool_motion == "history" and "amplitude" not in zeroed:
+            ov.update(HISTORY)
+        out += [Case.make(f"{m} seed {s}", ov, s, motion=m, rep=s) for s in range(1, seeds + 1)]
+    return out
 
 
 def check_args(seeds: int, factor_levels: dict | None) -> None:
@@ -33,12 +57,15 @@ def check_args(seeds: int, factor_levels: dict | None) -> None:
 
 def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
         executor: str = "local", workers: int | None = None, scheduler: str | None = None,
-        force: bool = False, progress: bool | None = None, echo=print) -> dict:
+        force: bool = False, progress: bool | None = None, echo=print,
+        tool_motion: str = "sinusoid") -> dict:
     check_args(seeds, factor_levels)
     spec = {"seeds": seeds, "motions": {m: dict(z) for m, z in F.MOTIONS.items()}}
+    if tool_motion != "sinusoid":      # the sinusoid study's spec (and folder) stay as before
+        spec["tool_motion"] = tool_motion
     out = Path(out)
+    cases = make_cases(seeds, tool_motion)
     prepare_study_dir(out, KIND, spec, force)
-    cases = make_cases(seeds)
     ids = [runner.case_id(c) for c in cases]
     write_manifest(out, KIND, spec, cases, ids)
     rep = run_cases(cases, runner, out, executor=executor, workers=workers, scheduler=scheduler,
@@ -62,7 +89,9 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
                                     "K_re_seeds"], rows)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("K_re (mass fraction above z_d)")
-    ax.set_title(f"Tool motions, mean +- std over {seeds} packing seeds")
+    ax.set_title(f"Tool motions, mean +- std over {seeds} packing seeds"
+                 + ("\n(axial motion: the impact stage's z_tool(t) history)"
+                    if tool_motion == "history" else ""), fontsize=10)
     ax.legend()
     save(fig, out / "k_re_curves_motions.png")
     return finish(out, KIND, spec, rep, cases, {"K_re_final": table,
