@@ -11,16 +11,17 @@ warnings (failed cases, S/N floor, notes) right under the cover, then per kind
 
 * taguchi: factors and column assignment, the L27 runs table (levels, K_re per seed, mean,
   std, S/N), range analysis (K1..K3, R, rank, best level; mean and S/N), ANOVA (SS, dof, MS, F,
-  percent contribution, pooled), S/N, main-effect plots, K_re(t) per level, confirmation
-  (predicted vs simulated);
-* motions: the K_re(t) comparison figure and the table of final K_re per motion;
-* sweep: the final-K_re figure, the table, the K_re(t) figure of each factor;
+  percent contribution, pooled, p, beyond the scatter) with one verdict line per term, S/N,
+  main-effect plots, K_re(t) per level, confirmation (predicted vs simulated);
+* motions: the K_re(t) comparison figure, the table of final K_re per motion and the motions
+  against the seed scatter (ANOVA and pairwise differences, :mod:`rpud.report.study_effects`);
+* sweep: the final-K_re figure, the table, each factor's effect against the seed scatter, the
+  K_re(t) figure of each factor;
 
 and the failed cases with their error (type, message, where the traceback is).
 """
 from __future__ import annotations
 
-import csv
 import datetime as _dt
 import html
 import json
@@ -31,6 +32,8 @@ from pathlib import Path
 from ..config import ConfigError, digest
 from ..io import atomic_write_text
 from . import CSS, _fmt, _img_tag, _read_json, _table, html_to_pdf
+from .study_effects import cell as _cell, motions_effects, num as _num, read_csv as _csv, \
+    sweep_effects, taguchi_verdicts
 
 KINDS = ("taguchi", "motions", "sweep")
 
@@ -63,21 +66,6 @@ def is_study_dir(folder: str | Path) -> bool:
     return (Path(folder) / "study.json").is_file()
 
 
-def _csv(path: Path) -> tuple[list[str], list[list[str]]] | None:
-    if not path.is_file():
-        return None
-    rows = list(csv.reader(path.read_text().splitlines()))
-    return (rows[0], rows[1:]) if rows else None
-
-
-def _num(text: str):
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        return None
-    return v if math.isfinite(v) else None
-
-
 def _factor_fmt(name: str, value) -> str:
     from ..studies import factors as F
     v = _num(value) if isinstance(value, str) else value
@@ -92,13 +80,6 @@ def _header(h: str) -> str:
     if m:
         return f"K_re seed {m.group(1)}"
     return {"SN_dB": "S/N dB", "K_re_mean": "K_re mean", "K_re_std": "K_re std", "n_ok": "seeds ok"}.get(h, h)
-
-
-def _cell(text: str) -> str:
-    v = _num(text)
-    if v is None:
-        return html.escape(text) if text != "" else '<span class="na">-</span>'
-    return f"{v:.4g}"
 
 
 def _figure(folder: Path, name: str, figures: list[Path], caption: str | None = None) -> str:
@@ -279,6 +260,7 @@ def _taguchi(folder: Path, summary: dict, figures: list[Path]) -> list[str]:
         for resp in dict.fromkeys(r[0] for r in body):
             parts.append(f"<h3>{html.escape(resp)}</h3>")
             parts.append(_table(head[1:], [[_cell(c) for c in r[1:]] for r in body if r[0] == resp], "anova"))
+        parts.append(taguchi_verdicts(folder, spec.get("seeds", "?")))
     for key, title in (("anova_mean", "K_re"), ("anova_sn", "S/N")):
         notes = (an.get(key) or {}).get("notes") or []
         if notes:
@@ -344,6 +326,7 @@ def _motions(folder: Path, summary: dict, figures: list[Path]) -> list[str]:
                                     for h, c in zip(head, r)] for r in body]))
     else:
         parts.append('<div class="warn">No motions.csv in the study folder.</div>')
+    parts.append(motions_effects(folder))
     return parts
 
 
@@ -370,6 +353,7 @@ def _sweep(folder: Path, summary: dict, figures: list[Path]) -> list[str]:
         parts.append(_table(head, rows))
     else:
         parts.append('<div class="warn">No sweep.csv in the study folder.</div>')
+    parts.append(sweep_effects(folder))
     for name in summary.get("figures", []):
         if name.startswith("k_re_curves_"):
             factor = name[len("k_re_curves_"):-4]

@@ -3,7 +3,11 @@
 Same scene, same packing seeds; "impact only" zeroes the speed, "rotary only" zeroes the
 impact amplitude (:data:`rpud.studies.factors.MOTIONS`), everything else at the study
 reference. Outputs: ``motions.csv`` (final K_re per motion: mean, std, min, max over seeds, and
-every seed), ``k_re_curves_motions.png`` (mean K_re(t) with a +-1 std band per motion).
+every seed), ``k_re_curves_motions.png`` (mean K_re(t) with a +-1 std band per motion),
+``motions_effects.csv`` (are the motions' final K_re apart beyond the seed scatter? the one-way
+ANOVA over the three motions and the three pairwise differences +- Welch SE with their p,
+:func:`rpud.studies.analysis.one_way_anova`, :func:`~rpud.studies.analysis.welch_pair`; also
+``summary.json["effects"]``).
 ``tool_motion = "history"`` (``--tool-motion history``) puts the impact stage's sampled tool
 history on the two vibrating motions instead of the prescribed sinusoid (:data:`TOOL_MOTIONS`).
 """
@@ -13,11 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
+from . import analysis as A
 from . import factors as F
 from .cases import Case, run_cases
 from .common import figure, finals, finish, mean_curve, payloads, prepare_study_dir, save, write_csv, write_manifest
 
 KIND = "motions"
+
+#: the pairwise comparisons of the effects table (a - b)
+PAIRS = (("rotary+impact", "impact only"), ("rotary+impact", "rotary only"), ("impact only", "rotary only"))
+EFFECTS_HEADER = ["comparison", "test", "n", "effect", "effect_se", "sd_within", "statistic", "dof_1",
+                  "dof_2", "p", "alpha", "beyond_scatter", "reason"]
 
 
 #: --tool-motion: the axial tool motion of the two motions that vibrate
@@ -87,6 +97,8 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
                     + [";".join(f"{y:.6g}" for y in ys)])
     write_csv(out / "motions.csv", ["motion", "n_ok", "K_re_mean", "K_re_std", "K_re_min", "K_re_max",
                                     "K_re_seeds"], rows)
+    effects = motion_effects({m: table[m]["seeds"] for m in F.MOTIONS})
+    write_effects_csv(out / "motions_effects.csv", effects)
     ax.set_xlabel("t (s)")
     ax.set_ylabel("K_re (mass fraction above z_d)")
     ax.set_title(f"Tool motions, mean +- std over {seeds} packing seeds"
@@ -94,5 +106,24 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
                     if tool_motion == "history" else ""), fontsize=10)
     ax.legend()
     save(fig, out / "k_re_curves_motions.png")
-    return finish(out, KIND, spec, rep, cases, {"K_re_final": table,
+    return finish(out, KIND, spec, rep, cases, {"K_re_final": table, "effects": effects,
                                                 "figures": ["k_re_curves_motions.png"]})
+
+
+def motion_effects(seeds: dict[str, list[float]], alpha: float = A.ALPHA) -> dict:
+    """The one-way ANOVA over the motions and the pairwise differences of :data:`PAIRS`."""
+    names = list(seeds)
+    return {"anova": A.one_way_anova([seeds[m] for m in names], alpha, labels=names).to_dict(),
+            "pairs": [A.welch_pair(seeds[a], seeds[b], a, b, alpha).to_dict() for a, b in PAIRS]}
+
+
+def write_effects_csv(path: Path, effects: dict) -> Path:
+    an = effects["anova"]
+    rows = [[", ".join(an["labels"]), "one-way ANOVA", ";".join(map(str, an["n"])), an["R"], "",
+             an["sd_within"], an["F"], an["dof_between"], an["dof_within"], an["p"], an["alpha"],
+             A.verdict_word(an["beyond_scatter"]), an["reason"]]]
+    for q in effects["pairs"]:
+        rows.append([f"{q['a']} - {q['b']}", "Welch t", f"{q['n_a']};{q['n_b']}", q["diff"], q["se"], "",
+                     q["t"], q["dof"], "", q["p"], q["alpha"], A.verdict_word(q["beyond_scatter"]),
+                     q["reason"]])
+    return write_csv(path, EFFECTS_HEADER, rows)

@@ -7,7 +7,11 @@ names or any dotted config key. The reference point that every sweep passes thro
 (same resolved config, same case id), run once.
 
 Outputs: ``sweep.csv`` (factor, level, K_re mean/std over seeds), ``k_re_curves_<factor>.png``
-(K_re(t) per level) and ``sweep_finals.png`` (final K_re against each factor's level).
+(K_re(t) per level), ``sweep_finals.png`` (final K_re against each factor's level) and
+``sweep_effects.csv`` (per factor, the one-way ANOVA of the final K_re across its levels with the
+seeds as replicates: range R of the level means, pooled within-level sd, F, dofs, p and whether
+the effect is beyond the seed scatter, :func:`rpud.studies.analysis.one_way_anova`; also
+``summary.json["effects"]``).
 """
 from __future__ import annotations
 
@@ -15,11 +19,14 @@ from pathlib import Path
 
 import numpy as np
 
+from . import analysis as A
 from . import factors as F
 from .cases import Case, run_cases
 from .common import figure, finals, finish, mean_curve, payloads, prepare_study_dir, save, write_csv, write_manifest
 
 KIND = "sweep"
+EFFECTS_HEADER = ["factor", "levels", "n", "R", "sd_within", "F", "dof_between", "dof_within", "p",
+                  "alpha", "beyond_scatter", "reason"]
 
 
 def plan(factor_levels: dict[str, tuple[float, ...]] | None) -> dict[str, tuple[float, ...]]:
@@ -89,4 +96,20 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
         fax.set_ylabel("final K_re")
     figs.append(save(fin_fig, out / "sweep_finals.png").name)
     write_csv(out / "sweep.csv", ["factor", "level", "n_ok", "K_re_mean", "K_re_std", "K_re_seeds"], rows)
-    return finish(out, KIND, spec, rep, cases, {"K_re_final": table, "figures": figs})
+    effects = factor_effects(table)
+    write_effects_csv(out / "sweep_effects.csv", effects)
+    return finish(out, KIND, spec, rep, cases, {"K_re_final": table, "effects": effects, "figures": figs})
+
+
+def factor_effects(table: dict[str, list[dict]], alpha: float = A.ALPHA) -> dict[str, dict]:
+    """Per swept factor, the one-way ANOVA of the seeds' final K_re across its levels."""
+    return {name: A.one_way_anova([r["seeds"] for r in rows], alpha,
+                                  labels=[_fmt(name, r["level"]) for r in rows]).to_dict()
+            for name, rows in table.items()}
+
+
+def write_effects_csv(path: Path, effects: dict[str, dict]) -> Path:
+    return write_csv(path, EFFECTS_HEADER, [
+        [name, len(e["labels"]), ";".join(map(str, e["n"])), e["R"], e["sd_within"], e["F"],
+         e["dof_between"], e["dof_within"], e["p"], e["alpha"], A.verdict_word(e["beyond_scatter"]),
+         e["reason"]] for name, e in effects.items()])

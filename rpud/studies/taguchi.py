@@ -6,7 +6,9 @@ confirmation run (``seeds`` seeds) at the predicted optimum. The response is K_r
 
 Outputs (study folder): ``taguchi_runs.csv`` (the array with levels, per-seed K_re, mean, std,
 S/N), ``taguchi_range.csv`` (K1..K3, R, rank, best level; for the means and the S/N),
-``taguchi_anova.csv`` (SS, dof, MS, F, percent, pooled; for the means and the S/N),
+``taguchi_anova.csv`` (SS, dof, MS, F, percent, pooled, then p of F and beyond_scatter, p <
+0.05 against the pooled error = empty columns + pooled terms + seed scatter, see
+:func:`rpud.studies.analysis._term_p`; for the means and the S/N),
 ``taguchi_confirmation.csv`` (predicted vs simulated), ``main_effects.png`` (means and S/N),
 ``k_re_curves_taguchi.png`` (K_re(t) averaged at each level of each factor), ``report.md``.
 """
@@ -135,13 +137,15 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
     rng_rows = [[resp, r.factor, *r.K, r.R, r.rank, F.FACTORS[r.factor].fmt(levels[r.factor][r.best_level])]
                 for resp, rows in (("K_re mean", rng_mean), ("S/N dB", rng_sn)) for r in rows]
     write_csv(out / "taguchi_range.csv", rng_header, rng_rows)
-    an_header = ["response", "term", "SS", "dof", "MS", "F", "percent", "percent_pure", "pooled"]
+    an_header = ["response", "term", "SS", "dof", "MS", "F", "percent", "percent_pure", "pooled",
+                 "p", "beyond_scatter"]
     an_rows = []
     for resp, a in (("K_re", an_mean), ("S/N dB", an_sn)):
-        an_rows += [[resp, r.term, r.ss, r.dof, r.ms, r.F, r.percent, r.percent_pure, r.pooled] for r in a.rows]
+        an_rows += [[resp, r.term, r.ss, r.dof, r.ms, r.F, r.percent, r.percent_pure, r.pooled,
+                     "" if r.pooled else r.p, r.beyond_scatter] for r in a.rows]
         an_rows.append([resp, "error (pooled)", a.ss_error, a.dof_error, a.ms_error, "",
-                        100.0 * a.ss_error / a.ss_total if a.ss_total else 0.0, "", ""])
-        an_rows.append([resp, "total", a.ss_total, a.dof_total, "", "", 100.0, "", ""])
+                        100.0 * a.ss_error / a.ss_total if a.ss_total else 0.0, "", "", "", ""])
+        an_rows.append([resp, "total", a.ss_total, a.dof_total, "", "", 100.0, "", "", "", ""])
     write_csv(out / "taguchi_anova.csv", an_header, an_rows)
     # prediction and confirmation
     pooled_mean = {r.term for r in an_mean.rows if r.pooled}
