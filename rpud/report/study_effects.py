@@ -45,6 +45,11 @@ def cell(text: str) -> str:
     return f"{v:.4g}"
 
 
+def _stat(text: str) -> str:
+    """A table cell of the effects tables: nan (no test) shows as '-'."""
+    return '<span class="na">-</span>' if text.strip().lower() == "nan" else cell(text)
+
+
 def _g(text: str, digits: int = 3) -> str:
     """A statistic for a sentence: 3 significant digits, 'inf' kept (F of a zero error)."""
     try:
@@ -120,10 +125,10 @@ def motions_effects(folder: Path) -> str:
     head = ["comparison", "test", "seeds", "effect (R or a - b)", "SE", "sd within", "F or t", "dof",
             "p", "beyond scatter"]
     body = [[html.escape(r.get("comparison", "")), html.escape(r.get("test", "")),
-             html.escape(r.get("n", "").replace(";", ", ")), cell(r.get("effect", "")),
-             cell(r.get("effect_se", "")), cell(r.get("sd_within", "")), cell(r.get("statistic", "")),
+             html.escape(r.get("n", "").replace(";", ", ")), _stat(r.get("effect", "")),
+             _stat(r.get("effect_se", "")), _stat(r.get("sd_within", "")), _stat(r.get("statistic", "")),
              html.escape(", ".join(d for d in (r.get("dof_1", ""), r.get("dof_2", "")) if d)),
-             cell(r.get("p", "")), html.escape(r.get("beyond_scatter", ""))] for r in rows]
+             _stat(r.get("p", "")), html.escape(r.get("beyond_scatter", ""))] for r in rows]
     out.append(_table(head, body))
     return "".join(out)
 
@@ -140,9 +145,9 @@ def sweep_effects(folder: Path) -> str:
     out.append("<ul class='verdict'>" + "".join(lines) + "</ul>")
     head = ["factor", "levels", "seeds per level", "R", "sd within", "F", "dof", "p", "beyond scatter"]
     body = [[html.escape(r.get("factor", "")), html.escape(r.get("levels", "")),
-             html.escape(r.get("n", "").replace(";", ", ")), cell(r.get("R", "")), cell(r.get("sd_within", "")),
-             cell(r.get("F", "")), html.escape(f"{r.get('dof_between', '')}, {r.get('dof_within', '')}"),
-             cell(r.get("p", "")), html.escape(r.get("beyond_scatter", ""))] for r in rows]
+             html.escape(r.get("n", "").replace(";", ", ")), _stat(r.get("R", "")), _stat(r.get("sd_within", "")),
+             _stat(r.get("F", "")), html.escape(f"{r.get('dof_between', '')}, {r.get('dof_within', '')}"),
+             _stat(r.get("p", "")), html.escape(r.get("beyond_scatter", ""))] for r in rows]
     out.append(_table(head, body))
     return "".join(out)
 

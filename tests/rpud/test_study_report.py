@@ -163,3 +163,65 @@ def test_study_report_renders_in_a_real_browser(tag, tmp_path):
     assert m, dom[-2000:]
     assert int(m.group(1)) == len(summary["figures"]) and m.group(2) == "true"
     assert m.group(3) == "false" and m.group(4) == "0"
+
+
+def _text(html_text: str, start: str, end: str) -> str:
+    """The plain text of the report between two anchors (tags dropped, spaces collapsed)."""
+    part = html_text[html_text.index(start):html_text.index(end, html_text.index(start))]
+    import html
+    return html.unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", part)).replace(" :", ":"))
+
+
+def test_sweep_and_motions_reports_say_which_effects_are_beyond_the_seed_scatter(tmp_path):
+    lv = {"amplitude": (0.0, 0.3e-3, 0.6e-3), "gravity": (0.0, 1.63, 3.26)}
+    sweep.run(SyntheticRunner({"amplitude": (-0.1, 0.0, 0.1)}, noise=0.01), tmp_path / "s", seeds=3,
+              factor_levels=lv, **QUIET)
+    html_text = (tmp_path / "s" / "report.html").read_text()
+    text = _text(html_text, "id='sweep-effects'", "</table>")
+    assert re.search(r"amplitude: effect beyond the seed scatter \(R = 0\.2, F = \S+, p = \S+\)", text)
+    assert "gravity: not resolved by 3 seeds (R = 0, F = 0, p = 1)" in text
+    assert "Montgomery" in text and "p < 0.05" in text
+    motions.run(SyntheticRunner(EFF, noise=0.01), tmp_path / "m", seeds=3, **QUIET)
+    text = _text((tmp_path / "m" / "report.html").read_text(), "id='motions-effects'", "id='failures'")
+    assert "the three motions: effect beyond the seed scatter (R = " in text
+    for a, b in motions.PAIRS:
+        assert re.search(rf"{re.escape(a)} vs {re.escape(b)}: effect beyond the seed scatter "
+                         r"\(difference -?[\d.]+ \+- [\d.e-]+, Welch t = ", text), (a, b)
+
+
+def test_one_seed_gives_no_verdict_and_says_why(tmp_path):
+    motions.run(SyntheticRunner(EFF), tmp_path, seeds=1, **QUIET)
+    text = _text((tmp_path / "report.html").read_text(), "id='motions-effects'", "id='failures'")
+    assert "the three motions: not tested: needs >= 2 seeds per level" in text
+    assert "rotary+impact vs impact only: not tested: needs >= 2 seeds per group" in text
+
+
+def test_taguchi_report_has_a_verdict_per_term(tag):
+    folder, _ = tag
+    text = _text((folder / "report.html").read_text(), "id='anova-verdicts'", "id='sn'")
+    head = (folder / "taguchi_anova.csv").read_text().splitlines()[0]
+    assert head.endswith(",pooled,p,beyond_scatter")
+    for term in ("amplitude", "speed", "amplitude x speed"):
+        assert f"{term}: " in text
+    assert re.search(r"amplitude: (effect beyond the seed scatter \(F = \S+, p = \S+\)|not beyond)", text)
+
+
+def test_a_study_folder_from_before_the_effects_still_renders(tag, tmp_path):
+    import shutil
+    m = tmp_path / "m"
+    motions.run(SyntheticRunner(EFF, noise=0.01), m, seeds=2, **QUIET)
+    s = tmp_path / "s"
+    sweep.run(SyntheticRunner(EFF, noise=0.01), s, seeds=2, factor_levels={"speed": (0.0, 240.0)}, **QUIET)
+    for folder, name in ((m, "motions_effects.csv"), (s, "sweep_effects.csv")):
+        (folder / name).unlink()
+        build_study_report(folder, pdf=False)
+        text = (folder / "report.html").read_text()
+        assert "not computed - rerun the study command; finished cases are cached" in text
+        assert "beyond the seed scatter (" not in text
+    old = tmp_path / "t"
+    shutil.copytree(tag[0], old)
+    rows = list(csv.reader((old / "taguchi_anova.csv").read_text().splitlines()))
+    (old / "taguchi_anova.csv").write_text("\n".join(",".join(r[:9]) for r in rows) + "\n")   # old layout
+    build_study_report(old, pdf=False)
+    text = (old / "report.html").read_text()
+    assert "id='anova'" in text and "p-values and verdicts: not computed - rerun the study command" in text
