@@ -40,6 +40,8 @@ from . import factors as F
 from .executors import CaseProgress, default_workers, run_items
 
 RESULT_FORMAT = "rpud-study-case/1"
+#: written in a case folder before its run starts: which case and code the run's checkpoint is of
+RUN_MARK = "run_started.json"
 
 
 @dataclass(frozen=True)
@@ -107,10 +109,22 @@ class PipelineRunner:
         return f"rpud {__version__}; chips {code_digest(st)[:16] if st else 'absent'}"
 
     def run(self, case: Case, folder: Path) -> dict:
-        from ..pipeline import run
+        """Run the case into ``folder`` (the case's ``run/``); a case whose earlier run was
+        stopped goes on from its last chips checkpoint (:meth:`_resumable`)."""
+        from ..pipeline import resume, run
         config, stages = self.config(case)
-        outcome = run(config, stages, Path(folder), only=["chips"], force=True, quiet=True,
-                      command=["rpud", "study", case.label])
+        folder = Path(folder)
+        ckpt = self._resumable(folder, config.hash())
+        if ckpt is not None:
+            outcome = resume(stages["chips"], ckpt, folder, force=True, quiet=True,
+                             command=["rpud", "study", case.label, "(resumed)"])
+        else:
+            from ..io import atomic_write_json
+            folder.parent.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(folder.parent / RUN_MARK, {"case_id": config.hash(),
+                                                         "code_version": self.code_version()})
+            outcome = run(config, stages, folder, only=["chips"], force=True, quiet=True,
+                          command=["rpud", "study", case.label])
         s = outcome.summary["chips"]
         if F.K_RE_FINAL_KEY not in s:
             raise RuntimeError(f"the chips summary has no {F.K_RE_FINAL_KEY!r} (keys: {', '.join(s)}); "
@@ -127,7 +141,29 @@ class PipelineRunner:
                 # the tool motion the chips saw (coupled_axial cases: the impact stage's)
                 **{k: s[k] for k in ("tool_source", "tool_motion_shape") if k in s},
                 **({"crushed_by_cause": s["crushed_by_cause"]} if "crushed_by_cause" in s
-                   else {})}
+                   else {}),
+                **({"resumed_at_steps": list(s["resumed_at_steps"])}
+                   if s.get("resumed_at_steps") else {})}
+
+    def _resumable(self, folder: Path, case_id: str) -> Path | None:
+        """The chips checkpoint an interrupted run of this case left in ``folder/chips/``, moved
+        beside the run folder (the resumed run rewrites the folder), or None. Only a run this
+        code started for this case id is resumed (``RUN_MARK``, written before every fresh run);
+        at the same thread count the resumed run equals the uninterrupted one bit for bit
+        (docs/chips_checkpoint.md), so the case's result does not depend on the stop."""
+        from chips.checkpoint import CHECKPOINT_NAME
+        mark = folder.parent / RUN_MARK
+        src = folder / "chips" / CHECKPOINT_NAME
+        kept = folder.parent / CHECKPOINT_NAME
+        try:
+            m = json.loads(mark.read_text())
+        except (OSError, ValueError):
+            return None
+        if m != {"case_id": case_id, "code_version": self.code_version()}:
+            return None
+        if src.is_file():
+            os.replace(src, kept)
+        return kept if kept.is_file() else None
 
 
 class SyntheticRunner:
