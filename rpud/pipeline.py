@@ -49,19 +49,21 @@ def cache_dir() -> Path:
     return Path(os.environ.get("RPUD_CACHE", Path.home() / ".cache" / "rpud"))
 
 
-_CODE_DIGESTS: dict[str, str] = {}
+_CODE_DIGESTS: dict[Path, str] = {}
 
 
 def code_digest(stage: Stage) -> str:
-    """Digest of the stage package's .py files: a code change invalidates its cache."""
-    if stage.name not in _CODE_DIGESTS:
+    """Digest of the stage package's .py files: a code change invalidates its cache. Kept per
+    package folder (not per stage name: a stand-in stage of the same name, as the tests
+    register, must not take the real package's digest or give it its own)."""
+    root = Path(stage.module.__file__).resolve().parent
+    if root not in _CODE_DIGESTS:
         h = hashlib.sha256()
-        root = Path(stage.module.__file__).parent
         for p in sorted(root.rglob("*.py")):
             h.update(str(p.relative_to(root)).encode())
             h.update(p.read_bytes())
-        _CODE_DIGESTS[stage.name] = h.hexdigest()
-    return _CODE_DIGESTS[stage.name]
+        _CODE_DIGESTS[root] = h.hexdigest()
+    return _CODE_DIGESTS[root]
 
 
 def stage_key(stage: Stage, params: Any, upstream_keys: dict[str, str]) -> str:
