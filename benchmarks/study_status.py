@@ -3,6 +3,11 @@ projected rest (issue 19). Reads only the study folders (study.json, cases/*/res
 error.json), so it can watch studies that are running.
 
     python benchmarks/study_status.py /path/to/study [more study folders ...] [--workers 2]
+    python benchmarks/study_status.py S/motions_clumps --markdown   # the finished cases as a table
+
+`--markdown` prints, per group of cases (motion, or factor = level), K_re of the charge (mean
++- standard error of the mean over the seeds, [min..max]), K_re of the intact chips, the fines
+fraction and the median case wall time: the numbers docs/studies.md quotes.
 
 A study folder is resumed by rerunning the command that made it (its summary.json, once
 written, holds that command; finished cases are cached, `docs/studies.md`).
@@ -39,11 +44,53 @@ def status(folder: Path) -> dict:
             "finished": (folder / "summary.json").exists(), "code": sorted(codes)}
 
 
+def markdown(folder: Path) -> str:
+    """The finished cases of a study, grouped by their tags (motion / factor=level / L27 run)."""
+    import math
+    man = json.loads((folder / "study.json").read_text())
+    groups: dict[str, list[dict]] = {}
+    for c in man["cases"]:
+        tags = c.get("tags", {})
+        key = (tags.get("motion") or (f"{tags['factor']} = {tags['level']:g}" if "factor" in tags
+                                      else f"L27 run {tags.get('run', 0) + 1}"
+                                      if "run" in tags else c["label"]))
+        r = folder / "cases" / c["case_id"][:16] / "result.json"
+        if r.exists():
+            groups.setdefault(key, []).append(json.loads(r.read_text())["payload"])
+        else:
+            groups.setdefault(key, [])
+
+    def ms(vals):
+        vals = [v for v in vals if v is not None and math.isfinite(v)]
+        if not vals:
+            return "-"
+        m = sum(vals) / len(vals)
+        if len(vals) < 2:
+            return f"{m:.3f} (1 seed)"
+        se = statistics.stdev(vals) / math.sqrt(len(vals))
+        return f"{m:.3f} +- {se:.3f} [{min(vals):.3f}..{max(vals):.3f}]"
+    out = ["| case group | seeds done | K_re (charge) | K_re (intact chips) | fines fraction | "
+           "median wall per case |", "|---|---|---|---|---|---|"]
+    for key, ps in groups.items():
+        walls = [p.get("wall_s") for p in ps if p.get("wall_s")]
+        out.append(f"| {key} | {len(ps)} | {ms([p['K_re_final'] for p in ps])} | "
+                   f"{ms([p.get('K_re_intact_final') for p in ps])} | "
+                   f"{ms([p.get('fines_fraction') for p in ps])} | "
+                   f"{statistics.median(walls) / 60:.1f} min |" if walls else
+                   f"| {key} | 0 | - | - | - | - |")
+    return "\n".join(out)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", nargs="+", type=Path)
     ap.add_argument("--workers", type=int, default=2, help="for the projection")
+    ap.add_argument("--markdown", action="store_true", help="print the finished cases as a table")
     a = ap.parse_args(argv)
+    if a.markdown:
+        for f in a.folders:
+            print(f"{f.name}:\n{markdown(f)}\n")
+        return 0
     total_left = 0.0
     for f in a.folders:
         if not (f / "study.json").exists():
