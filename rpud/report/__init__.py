@@ -51,7 +51,8 @@ FIGURE_CAPTIONS = {
     "tool_displacement": "Tool displacement z_tool(t) passed to the chip stage.",
     "torque_speed": "Torque-speed curve of the friction drive with the operating point.",
     "ellipse": "Tip ellipse of the V-oscillator.",
-    "k_re": "Chip removal fraction K_re(t): mass fraction of the chips above the hole bottom z_d.",
+    "k_re": ("Chip removal fraction K_re(t): mass fraction of the chips above the discharge "
+             "height z_d (default: the top of the initial bed, chips.transport.h_bed)."),
     "trajector": "Trajectories of selected chips.",
     "tradeoff": "Speed against accuracy: error vs wall time over the stage's fidelity knobs.",
 }

@@ -50,7 +50,7 @@ CAPTIONS = {
                         "level of each factor; dashed: grand mean; R = range, rank 1 = strongest.",
     "k_re_curves_taguchi.png": "K_re(t) averaged over all L27 runs at each level of each factor "
                                "(band: +-1 std over those runs and seeds).",
-    "k_re_curves_motions.png": "K_re(t): chip removal fraction (mass above the hole bottom) for "
+    "k_re_curves_motions.png": "K_re(t): chip removal fraction (mass above the discharge height z_d) for "
                                "each tool motion, mean +-1 std over the packing seeds.",
     "sweep_finals.png": "Final K_re against each swept factor's level (others at the reference); "
                         "error bars +-1 std over the packing seeds.",
