@@ -46,6 +46,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 SN_FLOOR = 1e-3
+#: significance level of the "beyond the seed scatter" verdicts (ANOVA terms, one-way, pairs)
+ALPHA = 0.05
 
 
 def sn_larger_is_better(y, floor: float = SN_FLOOR) -> tuple[float, int]:
@@ -128,7 +130,7 @@ def _ss_column(array, col, run_means, r):
 
 def anova(array: np.ndarray, columns: dict[str, int], y_runs: list[np.ndarray],
           interactions: dict[tuple[str, str], tuple[int, int]] | None = None,
-          pool_f: float = 2.0, alpha: float = 0.05) -> Anova:
+          pool_f: float = 2.0, alpha: float = ALPHA) -> Anova:
     """ANOVA of replicated orthogonal-array data; ``y_runs[i]`` = replicates of run i.
 
     Each non-pooled term also gets p = P(F_{dof, dof_e} > F) (``scipy.stats.f.sf``) and the
@@ -228,9 +230,6 @@ def predict_optimum(range_rows: list[RangeRow], grand_mean: float,
 
 
 # ----------------------------------------------------------------- effects against the seed scatter
-#: significance level of the "beyond the seed scatter" verdicts
-ALPHA = 0.05
-
 
 def _tiny_ss(values: np.ndarray) -> float:
     """A sum of squares at or below this is rounding of identical numbers, not scatter."""

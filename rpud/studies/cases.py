@@ -114,14 +114,15 @@ class PipelineRunner:
         from ..pipeline import resume, run
         config, stages = self.config(case)
         folder = Path(folder)
-        ckpt = self._resumable(folder, config.hash())
+        case_id = config.hash()
+        ckpt = self._resumable(folder, case_id)
         if ckpt is not None:
             outcome = resume(stages["chips"], ckpt, folder, force=True, quiet=True,
                              command=["rpud", "study", case.label, "(resumed)"])
         else:
             from ..io import atomic_write_json
             folder.parent.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(folder.parent / RUN_MARK, {"case_id": config.hash(),
+            atomic_write_json(folder.parent / RUN_MARK, {"case_id": case_id,
                                                          "code_version": self.code_version()})
             outcome = run(config, stages, folder, only=["chips"], force=True, quiet=True,
                           command=["rpud", "study", case.label])
