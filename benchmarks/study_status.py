@@ -7,7 +7,8 @@ error.json), so it can watch studies that are running.
 
 `--markdown` prints, per group of cases (motion, or factor = level), K_re of the charge (mean
 +- standard error of the mean over the seeds, [min..max]), K_re of the intact chips, the fines
-fraction and the median case wall time: the numbers docs/studies.md quotes.
+fraction and the median DEM wall time per case (the chips run's own, also for a case taken
+from the stage cache): the numbers docs/studies.md quotes.
 
 A study folder is resumed by rerunning the command that made it (its summary.json, once
 written, holds that command; finished cases are cached, `docs/studies.md`).
@@ -33,7 +34,10 @@ def status(folder: Path) -> dict:
             except ValueError:
                 continue
             done += 1
-            walls.append(float(r["payload"].get("wall_s", float("nan"))))
+            # the DEM run's own wall time: a case taken from the stage cache (RPUD_CACHE) is
+            # done in ~1 s but cost its first run chips_wall_s, which is what a missing case costs
+            pl = r["payload"]
+            walls.append(float(pl.get("chips_wall_s", pl.get("wall_s", float("nan")))))
             codes.add(r["payload"].get("code_version", "?"))
         elif (d / "error.json").exists():
             failed += 1
@@ -70,9 +74,10 @@ def markdown(folder: Path) -> str:
         se = statistics.stdev(vals) / math.sqrt(len(vals))
         return f"{m:.3f} +- {se:.3f} [{min(vals):.3f}..{max(vals):.3f}]"
     out = ["| case group | seeds done | K_re (charge) | K_re (intact chips) | fines fraction | "
-           "median wall per case |", "|---|---|---|---|---|---|"]
+           "median DEM wall per case |", "|---|---|---|---|---|---|"]
     for key, ps in groups.items():
-        walls = [p.get("wall_s") for p in ps if p.get("wall_s")]
+        walls = [p.get("chips_wall_s", p.get("wall_s")) for p in ps
+                 if p.get("chips_wall_s", p.get("wall_s"))]
         out.append(f"| {key} | {len(ps)} | {ms([p['K_re_final'] for p in ps])} | "
                    f"{ms([p.get('K_re_intact_final') for p in ps])} | "
                    f"{ms([p.get('fines_fraction') for p in ps])} | "
@@ -102,11 +107,11 @@ def main(argv=None):
         proj = f"{left * w / a.workers / 3600:.1f} h on {a.workers} workers" if w else "-"
         total_left += left * w if w else 0.0
         print(f"{f.name}: {s['study']}, {s['done']}/{s['cases']} cases done, {s['failed']} failed"
-              f"{', summary written' if s['finished'] else ''}; median case wall "
+              f"{', summary written' if s['finished'] else ''}; median DEM wall per case "
               f"{w / 60:.1f} min; rest ~{proj}; code {', '.join(s['code']) or '-'}"
               if w else f"{f.name}: {s['study']}, 0/{s['cases']} cases done")
     print(f"all listed: ~{total_left / a.workers / 3600:.1f} h left on {a.workers} workers "
-          "(median case wall of each study, under this machine's load at the time)")
+          "(median DEM wall per case of each study, under this machine's load at the time)")
     return 0
 
 
