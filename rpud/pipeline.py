@@ -66,9 +66,26 @@ def code_digest(stage: Stage) -> str:
     return _CODE_DIGESTS[root]
 
 
+def wiring_digest() -> str:
+    """Digest of the coupling code (rpud/stages.py: the adapters that turn upstream results
+    into a stage's inputs). Part of a coupled stage's key: the stage's own package digest does
+    not see a change in how its inputs are made (the impact -> chips frame change did not)."""
+    from . import stages
+    root = Path(stages.__file__).resolve()
+    if root not in _CODE_DIGESTS:
+        _CODE_DIGESTS[root] = hashlib.sha256(root.read_bytes()).hexdigest()
+    return _CODE_DIGESTS[root]
+
+
 def stage_key(stage: Stage, params: Any, upstream_keys: dict[str, str]) -> str:
-    return digest({"stage": stage.name, "params": to_dict(params), "upstream": upstream_keys,
-                   "code": code_digest(stage), "rpud": __version__})
+    """Cache key: the stage's params, its upstream stages' keys and code; a stage that takes
+    upstream results also carries the coupling code's digest (:func:`wiring_digest`); an
+    uncoupled stage's key does not depend on it."""
+    key = {"stage": stage.name, "params": to_dict(params), "upstream": upstream_keys,
+           "code": code_digest(stage), "rpud": __version__}
+    if upstream_keys:
+        key["wiring"] = wiring_digest()
+    return digest(key)
 
 
 # --------------------------------------------------------------------------- provenance

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Any, Callable
 
+import numpy as np
+
 ORDER = ("transducer", "impact", "rotary", "chips")
 
 
@@ -84,6 +86,18 @@ def _rotary_inputs(mod: ModuleType, params: Any, up: dict[str, Any]) -> dict[str
         phase_rad=_f(tr.rear_phase_rad), electrical_power_w=_f(getattr(tr, "power_w", math.nan)))}
 
 
+def impact_to_chips_z(z_impact):
+    """The impact stage's axial tool position in the chips frame: z_chips = -z_impact.
+
+    The impact stage's axis points toward the rock (DESIGN.md s4: "+z toward the rock"), the
+    chips scene's up the hole, away from the hole bottom (DESIGN.md s6: gravity along -z, the
+    chips lifted up the flute). So the tool seated on the rock - the impact history's largest
+    z - is the chips tool's lowest point, and a tool thrown back off the rock rises in the
+    hole. The offset is free: the chips scene places the flute so that the tool's lowest
+    point clears the hole bottom by ``chips.transport.clearance``."""
+    return -np.asarray(z_impact, dtype=float)
+
+
 def _chips_inputs(mod: ModuleType, params: Any, up: dict[str, Any]) -> dict[str, Any]:
     imp, rot = up.get("impact"), up.get("rotary")
     if imp is None and rot is None:
@@ -96,7 +110,7 @@ def _chips_inputs(mod: ModuleType, params: Any, up: dict[str, Any]) -> dict[str,
     if imp is not None:
         kw.update(amplitude_m=_f(imp.tool_amplitude_m), frequency_hz=_f(imp.tool_frequency_hz))
         if getattr(tool, "motion_shape", "sinusoid") == "history":
-            kw.update(t_s=imp.t_s, z_m=imp.z_tool_m)
+            kw.update(t_s=imp.t_s, z_m=impact_to_chips_z(imp.z_tool_m))
     if rot is not None:
         kw.update(speed_rpm=_f(rot.speed_rpm))
     return {"motion": mod.ToolMotion(**kw)}

@@ -24,6 +24,7 @@ with a known answer, used by the tests (no DEM).
 """
 from __future__ import annotations
 
+import inspect
 import json
 import math
 import os
@@ -100,13 +101,20 @@ class PipelineRunner:
     def case_id(self, case: Case) -> str:
         return self.config(case)[0].hash()
 
-    def code_version(self) -> str:
-        """Digest of the chips package source: a cached case from older code is stale."""
+    def code_version(self, case: Case | None = None) -> str:
+        """Digest of the chips package source (a cached case from older code is stale) and,
+        for a case whose chips stage takes upstream results (chips.tool.source coupled or
+        coupled_axial), of the coupling code too (`rpud.pipeline.wiring_digest`)."""
         from .. import __version__
-        from ..pipeline import code_digest
+        from ..pipeline import code_digest, wiring_digest
         from ..stages import available
         st = available().get("chips")
-        return f"rpud {__version__}; chips {code_digest(st)[:16] if st else 'absent'}"
+        out = f"rpud {__version__}; chips {code_digest(st)[:16] if st else 'absent'}"
+        if case is not None and st is not None:
+            config, _ = self.config(case)
+            if st.needs(config.sections["chips"]):
+                out += f"; wiring {wiring_digest()[:16]}"
+        return out
 
     def run(self, case: Case, folder: Path) -> dict:
         """Run the case into ``folder`` (the case's ``run/``); a case whose earlier run was
@@ -115,7 +123,7 @@ class PipelineRunner:
         config, stages = self.config(case)
         folder = Path(folder)
         case_id = config.hash()
-        ckpt = self._resumable(folder, case_id)
+        ckpt = self._resumable(folder, case_id, case)
         if ckpt is not None:
             outcome = resume(stages["chips"], ckpt, folder, force=True, quiet=True,
                              command=["rpud", "study", case.label, "(resumed)"])
@@ -123,7 +131,7 @@ class PipelineRunner:
             from ..io import atomic_write_json
             folder.parent.mkdir(parents=True, exist_ok=True)
             atomic_write_json(folder.parent / RUN_MARK, {"case_id": case_id,
-                                                         "code_version": self.code_version()})
+                                                         "code_version": self.code_version(case)})
             outcome = run(config, stages, folder, only=["chips"], force=True, quiet=True,
                           command=["rpud", "study", case.label])
         s = outcome.summary["chips"]
@@ -146,7 +154,7 @@ class PipelineRunner:
                 **({"resumed_at_steps": list(s["resumed_at_steps"])}
                    if s.get("resumed_at_steps") else {})}
 
-    def _resumable(self, folder: Path, case_id: str) -> Path | None:
+    def _resumable(self, folder: Path, case_id: str, case: Case) -> Path | None:
         """The chips checkpoint an interrupted run of this case left in ``folder/chips/``, moved
         beside the run folder (the resumed run rewrites the folder), or None. Only a run this
         code started for this case id is resumed (``RUN_MARK``, written before every fresh run);
@@ -160,7 +168,7 @@ class PipelineRunner:
             m = json.loads(mark.read_text())
         except (OSError, ValueError):
             return None
-        if m != {"case_id": case_id, "code_version": self.code_version()}:
+        if m != {"case_id": case_id, "code_version": self.code_version(case)}:
             return None
         if src.is_file():
             os.replace(src, kept)
@@ -310,6 +318,16 @@ class RunReport:
     wall_s: float
 
 
+def _code_version(runner, case: Case) -> str | None:
+    """The code a case's result rests on (None: the runner does not say); per case, since a
+    coupled case also rests on the coupling code (`PipelineRunner.code_version`)."""
+    if not hasattr(runner, "code_version"):
+        return None
+    if inspect.signature(runner.code_version).parameters:
+        return runner.code_version(case)
+    return runner.code_version()            # a runner whose code does not vary by case
+
+
 def run_cases(cases: list[Case], runner, study_dir: Path, *, executor: str = "local",
               workers: int | None = None, scheduler: str | None = None, force: bool = False,
               progress: bool | None = None, label: str = "study", echo: Callable = print,
@@ -321,13 +339,14 @@ def run_cases(cases: list[Case], runner, study_dir: Path, *, executor: str = "lo
     unique: dict[str, Case] = {}
     for cid, c in zip(ids, cases):
         unique.setdefault(cid, c)
-    code = runner.code_version() if hasattr(runner, "code_version") else None
+    codes = {cid: _code_version(runner, c) for cid, c in unique.items()}
     outcomes: dict[str, CaseOutcome] = {}
     todo: list[tuple[str, tuple]] = []
     corrupt: list[str] = []
     for cid, c in unique.items():
         folder = case_dir(study_dir, cid)
         payload, why = (None, "forced") if force else read_result(folder, cid)
+        code = codes[cid]
         if payload is not None and code is not None and payload.get("code_version") != code:
             payload, why = None, (f"stale: computed by {payload.get('code_version')!r}, "
                                   f"the code is now {code!r}")
@@ -357,8 +376,8 @@ def run_cases(cases: list[Case], runner, study_dir: Path, *, executor: str = "lo
     def on_done(cid: str, ok: bool, value: dict) -> None:
         folder = case_dir(study_dir, cid)
         if ok:
-            if code is not None:
-                value["code_version"] = code
+            if codes[cid] is not None:
+                value["code_version"] = codes[cid]
             write_result(folder, cid, value)
             (folder / "error.json").unlink(missing_ok=True)
             out = CaseOutcome(cid, "done", value)

@@ -73,8 +73,8 @@ def test_a_checkpoint_of_other_code_is_not_resumed(tmp_path, monkeypatch):
     (folder / "chips" / "chips_checkpoint.npz").write_bytes(b"not a checkpoint")
     cid = runner.config(case)[0].hash()
     (folder.parent / RUN_MARK).write_text(json.dumps({"case_id": cid, "code_version": "old"}))
-    assert runner._resumable(folder, cid) is None
+    assert runner._resumable(folder, cid, case) is None
     (folder.parent / RUN_MARK).write_text(json.dumps({"case_id": cid,
-                                                      "code_version": runner.code_version()}))
-    assert runner._resumable(folder, cid) == folder.parent / "chips_checkpoint.npz"
-    assert runner._resumable(folder, "another id") is None
+                                                      "code_version": runner.code_version(case)}))
+    assert runner._resumable(folder, cid, case) == folder.parent / "chips_checkpoint.npz"
+    assert runner._resumable(folder, "another id", case) is None
