@@ -26,8 +26,28 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "NUMBA_THREADING
               "MPLBACKEND": "Agg"}
 
 
+def _die_with_parent() -> None:
+    """Linux: the kernel sends this process SIGTERM when its parent dies (prctl
+    PR_SET_PDEATHSIG), so a study killed outright (SIGKILL, the session ending) leaves no worker
+    running its case on alone - one that would burn a core for nothing (its parent writes the
+    results) and race a restarted study in the same case folder. Elsewhere: nothing."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+        PR_SET_PDEATHSIG = 1
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM))
+        if os.getppid() == 1:           # the parent died before the call: go now
+            os._exit(1)
+    except Exception:  # noqa: BLE001 - no libc prctl: the parent's own cleanup still applies
+        pass
+
+
 def worker_init() -> None:
-    """Per-worker setup: one numba/OpenMP thread, omp layer (before numba loads if possible)."""
+    """Per-worker setup: one numba/OpenMP thread, omp layer (before numba loads if possible);
+    the worker dies with the study (`_die_with_parent`)."""
+    _die_with_parent()
     for k, v in WORKER_ENV.items():
         os.environ[k] = v if k != "NUMBA_THREADING_LAYER" else os.environ.get(k, v)
     if "numba" in sys.modules:      # already loaded (e.g. an existing dask worker): cap it now
@@ -123,6 +143,7 @@ def run_local(fn: Callable, items: Iterable[tuple[Any, tuple]], on_done: Callbac
     pool = ProcessPoolExecutor(max_workers=min(workers, len(items)), mp_context=ctx,
                                initializer=worker_init)
     futures = {}
+    restore = _sigterm_raises()
     try:
         for key, args in items:
             futures[pool.submit(fn, *args)] = key
@@ -140,9 +161,33 @@ def run_local(fn: Callable, items: Iterable[tuple[Any, tuple]], on_done: Callbac
                     ok, value = False, {"type": type(exc).__name__, "error": str(exc), "traceback": ""}
                 on_done(key, ok, value)
     except BaseException:
+        # stopped (Ctrl-C, SIGTERM): the running cases stop too - each goes on from its last
+        # checkpoint when the study is run again; a worker left running would race it
+        procs = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.terminate()
+        for proc in procs:
+            proc.join(timeout=10)
         raise
+    finally:
+        restore()
     pool.shutdown(wait=True)
+
+
+def _sigterm_raises() -> Callable[[], None]:
+    """Turn SIGTERM (kill, a batch system's stop) into SystemExit in the main thread for the
+    pool's lifetime, so `run_local` stops its workers as on Ctrl-C; returns the undo."""
+    import signal
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def _raise(signum, frame):
+        raise SystemExit(128 + signum)
+
+    old = signal.signal(signal.SIGTERM, _raise)
+    return lambda: signal.signal(signal.SIGTERM, old)
 
 
 def run_dask(fn: Callable, items: Iterable[tuple[Any, tuple]], on_done: Callback, *,
