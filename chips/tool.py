@@ -29,6 +29,7 @@ class AugerWall:
         self.cand = np.zeros(0, dtype=np.int64)
         self.ahist = np.zeros((0, N_HIST))
         self.scratch = np.zeros((0, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
+        self.skip = new_skip(0)
         if motion.t_s is not None:
             zmin = float(np.min(motion.z_m))
         else:
@@ -55,6 +56,7 @@ class AugerWall:
             ka.remap_auger_history(cand, ahist, old_slot, perm.astype(np.int64), self.ahist)
         self.cand, self.ahist = cand, ahist
         self.scratch = self.new_scratch(cand.size)
+        self.skip = new_skip(cand.size)
 
     def new_scratch(self, n: int) -> np.ndarray:
         """The contact kernel's work rows for n candidates."""
@@ -69,9 +71,16 @@ class AugerWall:
         """Add the auger's contact forces on the candidates to f, t (the analytic surface;
         `chips.mesh_wall.MeshAugerWall` overrides this with the triangle mesh)."""
         ka.auger_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist,
-                        self.scratch, self.g, self.phi, self.ztool, self.omega, self.omega_roll,
-                        self.zdot,
+                        self.scratch, self.skip, self.g, self.phi, self.ztool, self.omega,
+                        self.omega_roll, self.zdot,
                         self.material, sim.ptab, sim._rolling_code, sim.dt, f, t)
 
     def memory_bytes(self) -> int:
-        return self.cand.nbytes + self.ahist.nbytes + self.scratch.nbytes
+        return self.cand.nbytes + self.ahist.nbytes + self.scratch.nbytes + self.skip.nbytes
+
+
+def new_skip(n: int) -> np.ndarray:
+    """The free-candidate rows of n candidates, all 'test fully' (`auger_walls` docstring)."""
+    out = np.zeros((n, ka.SKIP_COLS))
+    out[:, 3] = -1.0
+    return out

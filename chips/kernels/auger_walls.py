@@ -12,6 +12,14 @@ Candidates: the spheres within R_o + r + skin of the axis and above the lowest r
 over the whole axial motion (rotation-invariant bounds, so the list stays valid while no sphere
 has moved skin/2). History: 3 slots (one per component) per candidate.
 
+Free candidates are skipped exactly (`skip`, one row per candidate: [p0 (tool frame), gap]): a
+candidate found touching nothing gets its clearance gap = d(p0) - r, d the signed distance to the
+solid auger (`auger.auger_distance`, exact outside it) at its tool-frame centre p0. The solid is
+rigid in the tool frame and a distance function is 1-Lipschitz, so while |p - p0| < gap the
+sphere still touches nothing: no contact, no force, its history slots stay cleared - the same
+forces as the full test, bit for bit, at a few ns instead of ~170 ns per candidate. gap < 0 (a
+touching candidate, or a new list) means test fully; the rows are reset at every rebuild.
+
 Tool load: the auger's forces on the candidates are first written to separate arrays, then
 `gather_tool_load` adds them to the engine's forces and sums the axial moment and force of the
 chips on the tool (the measured wall of the transport scene).
@@ -49,18 +57,40 @@ def auger_candidates(x, r, reach, ro, zlow, flags):
     return cnt
 
 
+#: the clearance kept below the exact gap (relative to the radius): covers the round-off of the
+#: two distance evaluations (~1e-16 relative), costs nothing (a sphere moves ~1e-4 r per step)
+SKIP_MARGIN = 1e-9
+SKIP_COLS = 4      #: skip row: tool-frame centre p0 (3) and the clearance gap (< 0: test fully)
+
+
 @pjit
-def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, g, phi, ztool, omega, omega_roll,
-                 zdot, wmat, ptab, rolling, dt, f, t):
+def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, skip, g, phi, ztool, omega,
+                 omega_roll, zdot, wmat, ptab, rolling, dt, f, t):
     """Add the auger's contact forces on the candidate spheres to f, t. The rolling model
     sees the chip's spin relative to the wall's, w - omega_roll e_z (omega_roll = omega, the
     frame-invariant rule; 0 = the chip's absolute spin, LIGGGHTS-PUBLIC 3.8's wall rule:
-    `chips.tool.AugerWall.roll_wall_spin`)."""
+    `chips.tool.AugerWall.roll_wall_spin`). skip: the free candidates' rows (module
+    docstring), read and updated here."""
     for q in prange(cand.shape[0]):
         i = cand[q]
         xt, yt, zt = A.world_to_tool(x[i, 0], x[i, 1], x[i, 2], phi, ztool)
+        gap = skip[q, 3]
+        if gap > 0.0:
+            dx = xt - skip[q, 0]
+            dy = yt - skip[q, 1]
+            dz = zt - skip[q, 2]
+            if dx * dx + dy * dy + dz * dz < gap * gap:
+                continue
         out = scratch[q]
         nc = A.auger_contacts(xt, yt, zt, r[i], g, out)
+        if nc == 0:
+            d = A.auger_distance(xt, yt, zt, g)[0]
+            skip[q, 0] = xt
+            skip[q, 1] = yt
+            skip[q, 2] = zt
+            skip[q, 3] = d - r[i] * (1.0 + SKIP_MARGIN)
+        else:
+            skip[q, 3] = -1.0
         used = 0
         ri = r[i]
         a = mat[i]

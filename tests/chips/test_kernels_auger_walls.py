@@ -15,6 +15,7 @@ from chips.kernels import auger as KA
 from chips.kernels import auger_walls as kaw
 from chips.kernels.contact import N_HIST, ROLLING_CODES
 from chips.materials import Interaction, Material, pair_table
+from chips.tool import new_skip
 
 CHIP = Material(density=2900.0, youngs_modulus=2.6e7, poisson_ratio=0.3)
 STEEL = Material(density=7800.0, youngs_modulus=2.0e11, poisson_ratio=0.29)
@@ -38,7 +39,7 @@ def _push(p_tool, g, omega=0.0, zdot=0.0, dt=1e-7):
     kaw.auger_forces(x, np.zeros((1, 3)), np.zeros((1, 3)), np.array([R]), m,
                      np.zeros(1, np.int32), np.zeros(1, np.int64),
                      np.zeros((kaw.N_COMP, N_HIST)),
-                     np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), g, PHI,
+                     np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), new_skip(1), g, PHI,
                      ZTOOL, omega, omega, zdot, 1, TAB, ROLLING_CODES["off"], dt, f, t)
     return x[0], f[0], t[0]
 
@@ -128,3 +129,53 @@ def test_gather_tool_load_moves_forces_and_sums_the_tool_load():
     assert acc[0] == pytest.approx(mz, rel=1e-13)
     assert acc[1] == pytest.approx(fa0[cand, 2].sum(), rel=1e-13)
     assert acc[2] == 1.0
+
+
+def test_skipping_free_candidates_gives_the_full_test_forces_bit_for_bit():
+    """The skip rows (auger_walls docstring) only pass over spheres that cannot touch: spheres
+    on straight lines through the flute - some of them into the flight, shaft or tip - while the
+    tool turns and vibrates give the same forces at every step whether the rows are carried from
+    step to step or reset (every candidate fully tested); and the short path was really taken."""
+    rng = np.random.default_rng(5)
+    geom = AugerGeometry()
+    g = pack_auger(geom)
+    n, steps, dt = 60, 400, 2e-6
+    rad = rng.uniform(0.1e-3, 0.4e-3, n)
+    rho = rng.uniform(geom.shaft_radius, geom.outer_radius + 0.2e-3, n)
+    th = rng.uniform(-math.pi, math.pi, n)
+    z = rng.uniform(geom.z_bottom - 0.5e-3, geom.z_bottom + 4e-3, n)
+    x0 = np.stack([rho * np.cos(th), rho * np.sin(th), z], 1)
+    vel = rng.normal(scale=0.5, size=(n, 3))                  # ~1 mm over the run
+    m = CHIP.density * 4 / 3 * math.pi * rad ** 3
+    cand = np.arange(n, dtype=np.int64)
+    zero = np.zeros((n, 3))
+    kept = new_skip(n)
+    h_kept = np.zeros((n * kaw.N_COMP, N_HIST))
+    h_full = np.zeros((n * kaw.N_COMP, N_HIST))
+    skipped = touched = 0
+    omega, amp, freq = 12.0, 0.3e-3, 50.0
+    for k in range(steps):
+        t_ = k * dt
+        phi, zt = omega * t_, amp * math.sin(2 * math.pi * freq * t_)
+        zdot = amp * 2 * math.pi * freq * math.cos(2 * math.pi * freq * t_)
+        x = x0 + vel * t_
+        p = np.array([KA.world_to_tool(*xi, phi, zt) for xi in x])
+        free = kept[:, 3] > 0
+        skipped += int(np.sum(free & (np.sum((p - kept[:, :3]) ** 2, 1) < kept[:, 3] ** 2)))
+        out = []
+        for skip, hist in ((kept, h_kept), (new_skip(n), h_full)):
+            f, t = np.zeros((n, 3)), np.zeros((n, 3))
+            kaw.auger_forces(x, vel, zero, rad, m, np.zeros(n, np.int32), cand, hist,
+                             np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), skip,
+                             g, phi, zt, omega, omega, zdot, 1, TAB, ROLLING_CODES["epsd2"], dt,
+                             f, t)
+            out.append((f, t))
+        np.testing.assert_array_equal(out[0][0], out[1][0])
+        np.testing.assert_array_equal(out[0][1], out[1][1])
+        np.testing.assert_array_equal(h_kept, h_full)
+        touched += int(np.sum(np.any(out[1][0] != 0, axis=1)))
+        for q in np.flatnonzero(kept[:, 3] > 0):       # a free row holds the exact clearance
+            d = KA.auger_distance(*kept[q, :3], g)[0]
+            assert kept[q, 3] == pytest.approx(d - rad[q], abs=1e-12)
+    assert touched > 100                     # contacts happened (and matched)
+    assert skipped > 0.5 * n * steps         # most candidate-steps took the short path

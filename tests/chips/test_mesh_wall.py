@@ -27,6 +27,7 @@ from chips.mesh_wall import AugerMesh, MeshAugerWall
 from chips.motion import RestMotion
 
 from chips_helpers import MAT, R, make_sim, plane
+from chips.tool import new_skip
 
 CHIP = Material(density=2900.0, youngs_modulus=2.6e7, poisson_ratio=0.3)
 STEEL = Material(density=7800.0, youngs_modulus=2.0e11, poisson_ratio=0.29)
@@ -207,7 +208,7 @@ def test_shaft_edge_contact_of_the_turning_tool_equals_the_analytic_wall(handedn
     args = (x, np.zeros((1, 3)), np.zeros((1, 3)), np.array([RS]), m, np.zeros(1, np.int32),
             np.zeros(1, np.int64), np.zeros((N_COMP, N_HIST)))
     fa, ta = np.zeros((1, 3)), np.zeros((1, 3))
-    kaw.auger_forces(*args, np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)),
+    kaw.auger_forces(*args, np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), new_skip(1),
                      pack_auger(geom), phi, ztool, omega, omega, zdot, 1, TAB, ROLLING_CODES["off"],
                      1e-7, fa, ta)
     args = args[:7] + (np.zeros((N_COMP, N_HIST)),)

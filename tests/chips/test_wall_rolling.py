@@ -27,6 +27,7 @@ from chips.kernels.auger_walls import N_COMP
 from chips.kernels.contact import N_HIST, ROLLING_CODES
 from chips.materials import Interaction, Material, damping_beta, pair_table
 from chips.mesh_wall import peer_auger_mesh
+from chips.tool import new_skip
 
 CHIP = Material(density=2900.0, youngs_modulus=2.6e7, poisson_ratio=0.3)
 STEEL = Material(density=7800.0, youngs_modulus=2.0e11, poisson_ratio=0.29)
@@ -73,7 +74,7 @@ def _torques(omega_roll):
     base = (x, v, w, np.array([RS]), m, np.zeros(1, np.int32), np.zeros(1, np.int64))
     fa, ta = np.zeros((1, 3)), np.zeros((1, 3))
     kaw.auger_forces(*base, np.zeros((N_COMP, N_HIST)),
-                     np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)),
+                     np.zeros((1, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), new_skip(1),
                      pack_auger(geom), phi, ztool, omega, om_r, zdot, 1, TAB, roll, DT, fa, ta)
     tri = km.pack_triangles(mesh.points, mesh.triangles)
     lo, inv_h, dims, cs, ct = km.bin_triangles(tri, RS, 0.5 * RS)

@@ -8,7 +8,7 @@ import numpy as np
 
 from ...kernels import auger_walls as ka
 from ...mesh_wall import MeshAugerWall
-from ...tool import AugerWall
+from ...tool import AugerWall, new_skip
 
 
 class MeasuredAugerWall(AugerWall):
@@ -33,6 +33,7 @@ class MeasuredAugerWall(AugerWall):
         aug.cand = arr["aug_cand"].astype(np.int64)
         aug.ahist = np.ascontiguousarray(arr["aug_ahist"], dtype=np.float64)
         aug.scratch = aug.new_scratch(aug.cand.size)
+        aug.skip = new_skip(aug.cand.size)      # exact either way: retested on the first step
         aug.acc = arr["aug_acc"].astype(np.float64)
         aug.fa = np.ascontiguousarray(arr["aug_fa"], dtype=np.float64)
         aug.ta = np.ascontiguousarray(arr["aug_ta"], dtype=np.float64)
