@@ -108,27 +108,19 @@ class ClumpSimulation(Simulation):
     def sync_spheres(self):
         """The spheres follow the bodies: their positions, velocities and spins from the body
         state (after every body drift, and after a body state was set by hand)."""
-        RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
-        RG.sphere_positions(self.com, self.quat, self._own, self._off, self.x)
-        RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,
-                             self.v)
-        self.w[:] = self.omega[self._own]
+        RG.sync_spheres(self.com, self.vel, self.quat, self.lw, self.binertia, self._own,
+                        self._off, self.omega, self.x, self.v, self.w)
 
-    # the integrate phases of the engine step (chips.engine docstring: 1, 2 and 8)
+    # the integrate phases of the engine step (chips.engine docstring: 1, 2 and 8), one kernel
+    # call each (`chips.kernels.rigid`, the fused phases)
     def _integrate_first(self, pending: bool):
         """Phase 1 for the bodies: kick, drift, rotation, then the spheres follow (module
         docstring, 1-3). A pending second half of the last step is done first."""
-        if pending:
-            self._integrate_second()
         g = self.gravity
-        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2],
-                       0.5 * self.dt, self.frozen)
-        RG.drift_bodies(self.com, self.vel, self.dt, self.frozen)
-        keep = self.lw[self.frozen].copy() if self.frozen.any() else None
-        RG.rotate_bodies(self.quat, self.lw, self.binertia, self.dt)
-        if keep is not None:
-            self.lw[self.frozen] = keep
-        self.sync_spheres()
+        RG.integrate_first(self.com, self.vel, self.quat, self.lw, self.binv, self.binertia,
+                           self.frozen, self._own, self._off, self.f, self.t, self.bforce,
+                           self.btorque, self.omega, self.x, self.v, self.w,
+                           g[0], g[1], g[2], self.dt, pending)
 
     def _displacement2(self) -> float:
         return ki.max_displacement2(self.x, self.x0)
@@ -136,14 +128,10 @@ class ClumpSimulation(Simulation):
     def _integrate_second(self):
         """Phase 8 for the bodies: gather the sphere forces, kick, sphere velocities (module
         docstring, 4-5)."""
-        self._gather()
         g = self.gravity
-        RG.kick_bodies(self.vel, self.lw, self.bforce, self.btorque, self.binv, g[0], g[1], g[2],
-                       0.5 * self.dt, self.frozen)
-        RG.angular_velocity(self.quat, self.lw, self.binertia, self.omega)
-        RG.sphere_velocities(self.com, self.vel, self.omega, self.quat, self._own, self._off,
-                             self.v)
-        self.w[:] = self.omega[self._own]
+        RG.integrate_second(self.com, self.vel, self.quat, self.lw, self.binv, self.binertia,
+                            self.frozen, self._own, self._off, self.f, self.t, self.bforce,
+                            self.btorque, self.omega, self.v, self.w, g[0], g[1], g[2], self.dt)
 
     # ---------------------------------------------------------------- diagnostics
     def kinetic_energy(self) -> tuple[float, float]:

@@ -207,17 +207,23 @@ def drift_bodies(com, vel, dt, frozen):
 
 
 @njit
+def _rotate_body(quat, lw, inertia, dt, i, lb):
+    """Drift of the rotation of body i (lb: a (3,) work array)."""
+    q = quat[i]
+    lb[0], lb[1], lb[2] = rotate_scalar(q[0], -q[1], -q[2], -q[3],
+                                        lw[i, 0], lw[i, 1], lw[i, 2])
+    free_rotor_step(q, lb, inertia[i], dt)
+    lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(q[0], q[1], q[2], q[3],
+                                                 lb[0], lb[1], lb[2])
+
+
+@njit
 def rotate_bodies(quat, lw, inertia, dt):
     """Drift of every body: quat (n, 4), world angular momentum lw (n, 3) and principal
     moments inertia (n, 3); in place. Kicks (lw += dt/2 torque) are done by the caller."""
     lb = np.empty(3)
     for i in range(quat.shape[0]):
-        q = quat[i]
-        lb[0], lb[1], lb[2] = rotate_scalar(q[0], -q[1], -q[2], -q[3],
-                                            lw[i, 0], lw[i, 1], lw[i, 2])
-        free_rotor_step(q, lb, inertia[i], dt)
-        lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(q[0], q[1], q[2], q[3],
-                                                     lb[0], lb[1], lb[2])
+        _rotate_body(quat, lw, inertia, dt, i, lb)
 
 
 @njit
@@ -280,3 +286,59 @@ def rotational_energy(quat, lw, inertia) -> np.ndarray:
         b = quat_rotate_inv(quat[i], lw[i])
         out[i] = 0.5 * np.sum(b * b / inertia[i])
     return out
+
+
+# ------------------------------------------------------------------ the integrate phases, fused
+# `chips.clump_engine.ClumpSimulation` runs each phase as ONE kernel call: the same kernels as
+# above, in the same order, on the same arrays (bit-identical to calling them one by one from
+# Python, which cost ~1.5 us of dispatch per call, ~10 calls per step).
+@njit
+def spins_of_spheres(omega, owner, w):
+    """w_s = w_b of the sphere's body."""
+    for s in range(owner.shape[0]):
+        b = owner[s]
+        w[s, 0] = omega[b, 0]
+        w[s, 1] = omega[b, 1]
+        w[s, 2] = omega[b, 2]
+
+
+@njit
+def sync_spheres(com, vel, quat, lw, inertia, owner, offsets, omega, x, v, w):
+    """The spheres follow the bodies (module docstring of chips.clump_engine, 3)."""
+    angular_velocity(quat, lw, inertia, omega)
+    sphere_positions(com, quat, owner, offsets, x)
+    sphere_velocities(com, vel, omega, quat, owner, offsets, v)
+    spins_of_spheres(omega, owner, w)
+
+
+@njit
+def integrate_second(com, vel, quat, lw, inv_mass, inertia, frozen, owner, offsets, f, t,
+                     bforce, btorque, omega, v, w, g0, g1, g2, dt):
+    """Phase 8 for the bodies: gather the sphere forces, kick over dt/2, sphere velocities."""
+    gather_wrench(com, quat, owner, offsets, f, t, bforce, btorque)
+    kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
+    angular_velocity(quat, lw, inertia, omega)
+    sphere_velocities(com, vel, omega, quat, owner, offsets, v)
+    spins_of_spheres(omega, owner, w)
+
+
+@njit
+def integrate_first(com, vel, quat, lw, inv_mass, inertia, frozen, owner, offsets, f, t,
+                    bforce, btorque, omega, x, v, w, g0, g1, g2, dt, pending):
+    """Phase 1 for the bodies (the pending second half of the last step first): kick over
+    dt/2, drift, rotation (a frozen body's angular momentum is kept), the spheres follow."""
+    if pending:     # the bodies' half of phase 8; its sphere velocities and spins would be
+        #             overwritten below before anything reads them, so they are not computed
+        gather_wrench(com, quat, owner, offsets, f, t, bforce, btorque)
+        kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
+    kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
+    drift_bodies(com, vel, dt, frozen)
+    lb = np.empty(3)
+    for i in range(quat.shape[0]):
+        if frozen[i]:
+            k0, k1, k2 = lw[i, 0], lw[i, 1], lw[i, 2]
+            _rotate_body(quat, lw, inertia, dt, i, lb)
+            lw[i, 0], lw[i, 1], lw[i, 2] = k0, k1, k2
+        else:
+            _rotate_body(quat, lw, inertia, dt, i, lb)
+    sync_spheres(com, vel, quat, lw, inertia, owner, offsets, omega, x, v, w)
