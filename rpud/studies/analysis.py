@@ -50,6 +50,18 @@ SN_FLOOR = 1e-3
 ALPHA = 0.05
 
 
+def seed_sd(values, axis=None):
+    """Seed scatter: the sample standard deviation (n - 1 in the denominator) of replicate
+    values - the estimator the ANOVA's within-group mean square and the Welch tests use; the
+    population sd (n) reads 18 % low with three seeds. NaN for fewer than two values."""
+    v = np.asarray(values, dtype=float)
+    n = v.size if axis is None else v.shape[axis]
+    if n < 2:
+        return np.full(v.mean(axis=axis).shape, np.nan) if axis is not None else float("nan")
+    out = v.std(axis=axis, ddof=1)
+    return float(out) if axis is None else out
+
+
 def sn_larger_is_better(y, floor: float = SN_FLOOR) -> tuple[float, int]:
     """Larger-is-better S/N in dB of the replicates ``y``; returns (S/N, how many were floored).
 

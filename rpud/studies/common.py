@@ -26,6 +26,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from ..io import atomic_write_json, atomic_write_text
+from . import analysis as A
 from ..pipeline import versions
 from .cases import Case, RunReport
 
@@ -73,14 +74,15 @@ def table_markdown(header: list[str], rows: Iterable[Iterable[Any]]) -> str:
 
 
 def mean_curve(payloads: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean and std of K_re(t) over replicates, on the time grid of the first (others interpolated)."""
+    """Mean and seed sd (`analysis.seed_sd`) of K_re(t) over replicates, on the time grid of the
+    first (others interpolated)."""
     curves = [(np.asarray(p["K_re_t"]["t_s"], float), np.asarray(p["K_re_t"]["value"], float))
               for p in payloads if p.get("K_re_t") and len(p["K_re_t"].get("t_s", [])) > 1]
     if not curves:
         return np.array([]), np.array([]), np.array([])
     t = curves[0][0]
     vals = np.array([np.interp(t, tc, vc) for tc, vc in curves])
-    return t, vals.mean(axis=0), vals.std(axis=0)
+    return t, vals.mean(axis=0), A.seed_sd(vals, axis=0)
 
 
 def finals(report: RunReport, idx: Iterable[int]) -> list[float]:

@@ -90,7 +90,7 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
         if t.size:
             ax.plot(t, mu, label=m)
             ax.fill_between(t, mu - sd, mu + sd, alpha=0.2)
-        stats = ({"mean": float(np.mean(ys)), "std": float(np.std(ys)), "min": float(np.min(ys)),
+        stats = ({"mean": float(np.mean(ys)), "std": A.seed_sd(ys), "min": float(np.min(ys)),
                   "max": float(np.max(ys)), "n": len(ys), "seeds": ys} if ys else {"n": 0, "seeds": []})
         table[m] = stats
         rows.append([m, len(ys)] + ([stats["mean"], stats["std"], stats["min"], stats["max"]] if ys else [""] * 4)

@@ -80,7 +80,7 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
                 ax.plot(t, mu, label=_fmt(name, v))
                 ax.fill_between(t, mu - sd, mu + sd, alpha=0.2)
             m = float(np.mean(ys)) if ys else float("nan")
-            s = float(np.std(ys)) if ys else float("nan")
+            s = A.seed_sd(ys) if ys else float("nan")
             means.append(m)
             sds.append(s)
             table[name].append({"level": v, "n": len(ys), "mean": m, "std": s, "seeds": ys})

@@ -132,7 +132,7 @@ def run(runner, out: Path, *, seeds: int = 3, factor_levels: dict | None = None,
               + [f"K_re_seed{s}" for s in range(1, seeds + 1)] + ["K_re_mean", "K_re_std", "SN_dB"],
               [[i + 1] + [rv[i][n] for n in F.TAGUCHI_ORDER]
                + [y_runs[i][s] if s < len(y_runs[i]) else "" for s in range(seeds)]
-               + [float(means[i]), float(np.std(y_runs[i])), float(sn[i])] for i in range(27)])
+               + [float(means[i]), A.seed_sd(y_runs[i]), float(sn[i])] for i in range(27)])
     rng_header = ["response", "factor", "K1", "K2", "K3", "R", "rank", "best_level"]
     rng_rows = [[resp, r.factor, *r.K, r.R, r.rank, F.FACTORS[r.factor].fmt(levels[r.factor][r.best_level])]
                 for resp, rows in (("K_re mean", rng_mean), ("S/N dB", rng_sn)) for r in rows]

@@ -146,3 +146,14 @@ def test_anova_term_p_edge_cases():
     assert A._term_p(math.nan, 2, 0, False, 0.05)[1] == "n/a"
     p, v = A._term_p(3.0, 2, 10, False, 0.05)
     assert p == pytest.approx(stats.f.sf(3.0, 2, 10)) and v == "no"    # p = 0.096
+
+
+def test_seed_scatter_is_the_sample_sd():
+    """The study tables' and bands' std is the sample sd: 1, 2, 3 -> exactly 1 (the population
+    sd would give sqrt(2/3)); one seed has no scatter (NaN), per time sample along an axis."""
+    from rpud.studies.analysis import seed_sd
+    assert seed_sd([1.0, 2.0, 3.0]) == 1.0
+    assert math.isnan(seed_sd([0.4]))
+    np.testing.assert_array_equal(seed_sd(np.array([[1.0, 0.0], [2.0, 0.0], [3.0, 0.0]]), axis=0),
+                                  [1.0, 0.0])
+    assert np.all(np.isnan(seed_sd(np.array([[1.0, 2.0]]), axis=0)))
