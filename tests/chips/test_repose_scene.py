@@ -72,12 +72,16 @@ def test_clump_heap_tiny(clump_tiny):
     v_s = np.zeros(sim.nb)
     np.add.at(v_s, sim.owner_id, 4 / 3 * math.pi * sim.by_id("r") ** 3)
     assert np.all(v_s > 1.2 * math.pi / 6 * d_eq ** 3)
-    # The band is the measured scatter of this heap: the packing seeds 1-4 and 6-12 gave 18.6
-    # +- 2.3 deg (mean +- sample standard deviation; 13.2-21.1, seed 7: 19.9; seed 5 gives a
-    # heap too flat to fit, 3 profile points on a flank; issue 14), and the band is mean +- 3
-    # standard deviations. The sliding limit of the test's largest friction, atan(0.8) = 38.7
-    # deg (plate), lies far above it.
-    assert 11.7 < fit.angle_deg < 25.5
+    # The band is the measured scatter of this heap on two machines (the kernels are fastmath
+    # for the host CPU, so each machine pours its own chaotic history; issue 14, issue 18):
+    # an AVX-512 machine, packing seeds 1-4 and 6-12: 18.6 +- 2.3 deg (mean +- sample sd,
+    # 13.2-21.1; seed 7: 19.9); an AVX2 EPYC, seeds 1-12: 19.4 +- 6.1 deg (9.5-32.3, median
+    # 19.8; seed 7: 32.3 with the fewest profile points, 4 per flank) - the same code
+    # (06d18c5 and today's kernels give the same twelve angles there), the same centre, a
+    # heavier tail from flanks fitted on 4-5 points. Pooled, 23 pours: 19.0 +- 4.6 deg, and
+    # the band is mean +- 3 sd. The sliding limit of the test's largest friction, atan(0.8) =
+    # 38.7 deg (plate), lies above it.
+    assert 5.2 < fit.angle_deg < 32.8
     assert fit.left_deg > 0 and fit.right_deg > 0 and fit.sigma_deg < 8.0
 
 
