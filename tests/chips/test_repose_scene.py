@@ -74,8 +74,9 @@ def test_clump_heap_tiny(clump_tiny):
     assert np.all(v_s > 1.2 * math.pi / 6 * d_eq ** 3)
     # The band is the measured scatter of this heap on two machines (the kernels are fastmath
     # for the host CPU, so each machine pours its own chaotic history; issue 14, issue 18):
-    # an AVX-512 machine, packing seeds 1-4 and 6-12: 18.6 +- 2.3 deg (mean +- sample sd,
-    # 13.2-21.1; seed 7: 19.9); an AVX2 EPYC, seeds 1-12: 19.4 +- 6.1 deg (9.5-32.3, median
+    # the machine of sessions 1-4 (AMD EPYC, CPU flags not recorded), packing seeds 1-4 and
+    # 6-12: 18.6 +- 2.3 deg (mean +- sample sd, 13.2-21.1; seed 7: 19.9); an AMD EPYC with
+    # AVX2 + FMA and no AVX-512 (session 6), seeds 1-12: 19.4 +- 6.1 deg (9.5-32.3, median
     # 19.8; seed 7: 32.3 with the fewest profile points, 4 per flank) - the same code
     # (06d18c5 and today's kernels give the same twelve angles there), the same centre, a
     # heavier tail from flanks fitted on 4-5 points. Pooled, 23 pours: 19.0 +- 4.6 deg, and
