@@ -97,6 +97,7 @@ def versions() -> dict[str, str]:
         except Exception:  # noqa: BLE001 - provenance must never stop a run
             out[mod] = "not installed"
     out["cpu"] = cpu_model()
+    out["cpu_target"] = cpu_target()
     out["nproc"] = str(os.cpu_count())
     out["numba_threading_layer_requested"] = os.environ.get("NUMBA_THREADING_LAYER", "default")
     return out
@@ -111,6 +112,21 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or "?"
+
+
+def cpu_target() -> str:
+    """What numba compiles the kernels for: LLVM's host CPU name and its widest vector
+    extensions, e.g. ``znver3 (avx2, fma)``. The chips kernels are fastmath for the host CPU
+    (chips/_jit.py), so two machines with one ``cpu`` model name but other targets give other
+    bits, and a DEM case another realisation of its packing (docs/performance.md)."""
+    try:
+        import llvmlite.binding as llvm
+        name = os.environ.get("NUMBA_CPU_NAME") or llvm.get_host_cpu_name()
+        feats = llvm.get_host_cpu_features()
+        simd = [f for f in ("avx512f", "avx2", "fma") if feats.get(f)]
+    except Exception:  # noqa: BLE001 - provenance must never stop a run
+        return "?"
+    return f"{name} ({', '.join(simd) or 'no avx2'})"
 
 
 # --------------------------------------------------------------------------- the run

@@ -217,8 +217,9 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
              ["stages run", _fmt(", ".join(summary.get("stages_run", [])))],
              ["stages available", _fmt(", ".join(summary.get("stages_available", [])))],
              ["seed", _fmt(summary.get("seed", ""))],
-             ["machine", _fmt(f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores")],
-             ["versions", _fmt({k: x for k, x in v.items() if k not in ("cpu", "nproc", "platform")})],
+             ["machine", _fmt(f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores"
+                                 + (f", kernels for {v['cpu_target']}" if "cpu_target" in v else ""))],
+             ["versions", _fmt({k: x for k, x in v.items() if k not in ("cpu", "cpu_target", "nproc", "platform")})],
              ["total wall time", f"{summary.get('total_wall_s', float('nan')):.3g} s"]]
     parts.append(_table(None, cover, "kv"))
 

@@ -169,8 +169,9 @@ def _cover(folder: Path, manifest: dict, summary: dict) -> list[str]:
                       f"cached, <span class=\"{'FAIL' if summary.get('cases_failed') else 'PASS'}\">"
                       f"{summary.get('cases_failed', '?')} failed</span>"],
             ["wall time", f"{float(summary.get('wall_s', float('nan'))):.3g} s"],
-            ["machine", _fmt(f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores")],
-            ["versions", _fmt({k: x for k, x in v.items() if k not in ("cpu", "nproc", "platform")})],
+            ["machine", _fmt(f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores"
+                                 + (f", kernels for {v['cpu_target']}" if "cpu_target" in v else ""))],
+            ["versions", _fmt({k: x for k, x in v.items() if k not in ("cpu", "cpu_target", "nproc", "platform")})],
             ["settings", _fmt({k: x for k, x in spec.items() if k not in ("levels", "columns", "motions")})]]
     walls = [w for w in summary.get("case_wall_s", []) if isinstance(w, (int, float))]
     if walls:

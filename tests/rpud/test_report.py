@@ -26,7 +26,8 @@ def _run_folder(tmp_path, f_r=20800.0):
     summary = {"design": "test drill", "config_hash": "abc123", "command": ["rpud", "run"],
                "stages_run": ["transducer"], "stages_available": ["transducer"], "seed": 1,
                "started_utc": "2026-12-13T00:00:00+00:00", "total_wall_s": 0.5,
-               "versions": {"rpud": "0.1.0", "cpu": "test cpu", "nproc": "2"},
+               "versions": {"rpud": "0.1.0", "cpu": "test cpu", "nproc": "2",
+                            "cpu_target": "testcpu9 (avx2, fma)"},
                "warnings": ["transducer: analytic BVD used because ngspice was missing"],
                "transducer": {"f_r_hz": f_r, "fidelity": "tm1d", "wall_s": 0.1, "warnings": [],
                               "files": ["transducer/admittance.png"], "coupled_to": []}}
@@ -54,6 +55,17 @@ def test_report_has_every_section_and_figure(tmp_path):
     pdf = out["pdf"].read_bytes()
     assert pdf.startswith(b"%PDF") and len(re.findall(rb"/Type\s*/Page[^s]", pdf)) >= 1
     assert re.search(rb"/Subtype\s*/Image", pdf)             # the figure is embedded
+
+
+def test_machine_line_names_the_kernels_target(tmp_path):
+    """The machine line carries what numba compiled for (one model name, other bits:
+    docs/performance.md), and versions() reads it from LLVM's host CPU."""
+    import llvmlite.binding as llvm
+    from rpud.pipeline import versions
+    text = build_report(_run_folder(tmp_path), pdf=False)["html"].read_text()
+    assert "test cpu, 2 cores, kernels for testcpu9 (avx2, fma)" in text
+    name = os.environ.get("NUMBA_CPU_NAME") or llvm.get_host_cpu_name()
+    assert versions()["cpu_target"].startswith(name + " (")
 
 
 def test_passing_target_reads_pass(tmp_path):
