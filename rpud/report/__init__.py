@@ -164,6 +164,16 @@ def _breakable(key: str) -> str:
     return html.escape(key).replace(".", ".<wbr>").replace("_", "_<wbr>")
 
 
+def _machine_rows(v: dict) -> list[list[str]]:
+    """The cover's "machine" and "versions" rows from a ``versions()`` record (run and study
+    reports alike); the compile target shows only where the record has it."""
+    machine = f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores"
+    if "cpu_target" in v:
+        machine += f", kernels for {v['cpu_target']}"
+    shown = {k: x for k, x in v.items() if k not in ("cpu", "cpu_target", "nproc", "platform")}
+    return [["machine", _fmt(machine)], ["versions", _fmt(shown)]]
+
+
 def _table(header: list[str] | None, rows: list[list[str]], cls: str = "") -> str:
     if header is None:
         body = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in r) + "</tr>" for r in rows)
@@ -217,9 +227,7 @@ def build_html(run_dir: Path) -> tuple[str, list[Path]]:
              ["stages run", _fmt(", ".join(summary.get("stages_run", [])))],
              ["stages available", _fmt(", ".join(summary.get("stages_available", [])))],
              ["seed", _fmt(summary.get("seed", ""))],
-             ["machine", _fmt(f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores"
-                                 + (f", kernels for {v['cpu_target']}" if "cpu_target" in v else ""))],
-             ["versions", _fmt({k: x for k, x in v.items() if k not in ("cpu", "cpu_target", "nproc", "platform")})],
+             *_machine_rows(v),
              ["total wall time", f"{summary.get('total_wall_s', float('nan')):.3g} s"]]
     parts.append(_table(None, cover, "kv"))
 

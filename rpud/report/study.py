@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ..config import ConfigError, digest
 from ..io import atomic_write_text
-from . import CSS, _fmt, _img_tag, _read_json, _table, html_to_pdf
+from . import CSS, _fmt, _img_tag, _machine_rows, _read_json, _table, html_to_pdf
 from .study_effects import cell as _cell, motions_effects, num as _num, read_csv as _csv, \
     sweep_effects, taguchi_verdicts
 
@@ -169,9 +169,7 @@ def _cover(folder: Path, manifest: dict, summary: dict) -> list[str]:
                       f"cached, <span class=\"{'FAIL' if summary.get('cases_failed') else 'PASS'}\">"
                       f"{summary.get('cases_failed', '?')} failed</span>"],
             ["wall time", f"{float(summary.get('wall_s', float('nan'))):.3g} s"],
-            ["machine", _fmt(f"{v.get('cpu', '?')}, {v.get('nproc', '?')} cores"
-                                 + (f", kernels for {v['cpu_target']}" if "cpu_target" in v else ""))],
-            ["versions", _fmt({k: x for k, x in v.items() if k not in ("cpu", "cpu_target", "nproc", "platform")})],
+            *_machine_rows(v),
             ["settings", _fmt({k: x for k, x in spec.items() if k not in ("levels", "columns", "motions")})]]
     walls = [w for w in summary.get("case_wall_s", []) if isinstance(w, (int, float))]
     if walls:
