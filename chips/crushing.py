@@ -141,6 +141,7 @@ class CrushRule:
         self.hit = np.zeros(self.fc.size)        # latched collision ratio, current order
         self.peak = {c: 0.0 for c in CAUSES}     # largest ratio seen (1 = crushing)
         self._fc_cur = None
+        self._body_cur = None
         self._ids = None
         self._empty = np.zeros(0, dtype=np.int64)
         self._touch0 = np.zeros(0, dtype=np.uint8)
@@ -153,11 +154,18 @@ class CrushRule:
         if perm is not None:
             self.hit = np.ascontiguousarray(self.hit[perm])
         self._fc_cur = np.ascontiguousarray(self.fc[sim.ids])
+        self._body_cur = None
 
     def _fc(self, sim):
         if self._fc_cur is None or self._fc_cur.size != sim.n:
             self._fc_cur = np.ascontiguousarray(self.fc[sim.ids])
         return self._fc_cur
+
+    def _body(self, sim):
+        """body_of in the current order (the order changes only at a neighbour rebuild)."""
+        if self._body_cur is None or self._body_cur.size != sim.n:
+            self._body_cur = np.ascontiguousarray(self.body_of[sim.ids])
+        return self._body_cur
 
     def add_forces(self, sim):
         """The per-step collision scan (no force is changed)."""
@@ -186,22 +194,25 @@ class CrushRule:
             kcr.scan_tool(sim.x, sim.r, sim.mat, t.cand, t.g, t.phi, t.ztool, t.material,
                           sim.ptab, self.ereal, fc, np.zeros((3, 8)), pinch, load, touch)
         if self.body_of is not None:
-            kcr.union_bodies(parent, np.ascontiguousarray(self.body_of[sim.ids]))
+            kcr.union_bodies(parent, self._body(sim))
         pin = np.zeros(n, dtype=np.uint8)
         kcr.pinched(parent, touch, pin)
-        return {"pinch": pinch, "load": load, "collision": hit, "pinched": pin.astype(bool)}
+        return {"pinch": pinch, "load": load, "collision": hit, "pinched": pin.view(bool)}
 
     def __call__(self, sim):
+        """The observer: classify (`kernels.crush.classify`: the largest ratio of each cause
+        over the live spheres into peak, each sphere's first cause >= 1), reset the latched
+        collisions and crush what breaks, cause by cause."""
         q = self.ratios(sim)
-        live = np.ones(sim.n, bool) if self.live is None else np.asarray(self.live(sim))
-        pinch = np.where(q["pinched"], q["pinch"], 0.0)
-        cause = np.full(sim.n, -1)
-        for code, ratio in enumerate((q["collision"], pinch, q["load"])):
-            ratio = np.where(live, ratio, 0.0)
-            self.peak[CAUSES[code]] = max(self.peak[CAUSES[code]], float(ratio.max(initial=0)))
-            cause[(cause < 0) & (ratio >= 1.0)] = code
-        cause[~live] = -1
+        live = np.ones(sim.n, np.bool_) if self.live is None else \
+            np.ascontiguousarray(self.live(sim), dtype=np.bool_)
+        peak = np.array([self.peak[c] for c in CAUSES])
+        cause = np.empty(sim.n, dtype=np.int64)
+        nb = kcr.classify(q["collision"], q["pinch"], q["load"], q["pinched"], live, peak, cause)
+        self.peak = dict(zip(CAUSES, (float(v) for v in peak)))
         self.hit[:] = 0.0
+        if nb == 0:
+            return
         for code, name in enumerate(CAUSES):
             idx = np.flatnonzero(cause == code)
             if idx.size:

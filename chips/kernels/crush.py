@@ -188,3 +188,42 @@ def union_bodies(parent, body):
             first[b] = i
         else:
             _union(parent, first[b], i)
+
+
+@njit
+def classify(hit, pinch, load, pin, live, peak, cause):
+    """The rule's verdict per sphere (chips/crushing.py, `CrushRule.__call__`): with the ratios
+    of the live spheres - collision hit[i], pinch[i] where the sphere is pinched (else 0), load[i]
+    - the largest of each is kept in peak (0 collision, 1 pinch, 2 load; >= its value on entry)
+    and cause[i] is the first of the three that is >= 1 (-1: none, or not live). Comparisons and
+    maxima only, no arithmetic: the same verdicts as the array expressions it replaces. Returns
+    the number of spheres that break."""
+    n = hit.shape[0]
+    p0, p1, p2 = peak[0], peak[1], peak[2]
+    nb = 0
+    for i in range(n):
+        if not live[i]:
+            cause[i] = -1
+            continue
+        r0 = hit[i]
+        r1 = pinch[i] if pin[i] else 0.0
+        r2 = load[i]
+        if r0 > p0:
+            p0 = r0
+        if r1 > p1:
+            p1 = r1
+        if r2 > p2:
+            p2 = r2
+        if r0 >= 1.0:
+            c = 0
+        elif r1 >= 1.0:
+            c = 1
+        elif r2 >= 1.0:
+            c = 2
+        else:
+            c = -1
+        cause[i] = c
+        if c >= 0:
+            nb += 1
+    peak[0], peak[1], peak[2] = p0, p1, p2
+    return nb

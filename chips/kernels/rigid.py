@@ -279,8 +279,11 @@ def gather_wrench(com, quat, owner, offsets, f_sphere, t_sphere, force, torque):
         torque[b, 2] += t_sphere[s, 2] + r[0] * fy - r[1] * fx
 
 
+@njit
 def rotational_energy(quat, lw, inertia) -> np.ndarray:
-    """Kinetic energy of rotation sum_k L_b,k^2 / (2 I_k) of every body."""
+    """Kinetic energy of rotation sum_k L_b,k^2 / (2 I_k) of every body (compiled: the
+    watchdog calls it on every body at each check; as a Python loop it was ~10 % of a paper
+    transport step, docs/performance.md)."""
     out = np.empty(quat.shape[0])
     for i in range(quat.shape[0]):
         b = quat_rotate_inv(quat[i], lw[i])

@@ -227,3 +227,26 @@ def test_a_clump_carries_the_pinch_between_its_spheres():
         out = np.zeros(3, np.uint8)
         kcr.pinched(parent, touch, out)
         assert out.tolist() == expect
+
+
+def test_classify_gives_the_rules_first_cause_and_the_live_peaks():
+    # the observer's verdict kernel against the rule written as array expressions: per sphere
+    # the first of collision, pinch (only where pinched), load that is >= 1; non-live spheres
+    # never break and do not enter the peaks
+    from chips.kernels import crush as kcr
+    rng = np.random.default_rng(3)
+    n = 400
+    hit, pinch, load = (rng.uniform(0, 1.6, n) * (rng.random(n) < 0.3) for _ in range(3))
+    pin = (rng.random(n) < 0.5).astype(np.uint8).view(bool)
+    live = rng.random(n) < 0.8
+    peak0 = np.array([0.2, 5.0, 0.0])
+    peak, cause = peak0.copy(), np.empty(n, dtype=np.int64)
+    nb = kcr.classify(hit, pinch, load, pin, live, peak, cause)
+    ratios = [np.where(live, r, 0.0) for r in (hit, np.where(pin, pinch, 0.0), load)]
+    want = np.full(n, -1)
+    for code, r in enumerate(ratios):
+        want[(want < 0) & (r >= 1.0)] = code
+    want[~live] = -1
+    assert np.array_equal(cause, want) and nb == np.count_nonzero(want >= 0) > 0
+    assert {0, 1, 2} <= set(cause[live].tolist())           # every cause occurs
+    assert np.array_equal(peak, np.maximum(peak0, [r.max() for r in ratios]))
