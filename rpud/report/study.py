@@ -168,13 +168,17 @@ def _cover(folder: Path, manifest: dict, summary: dict) -> list[str]:
                       f"{summary.get('cases_ran', '?')} ran, {summary.get('cases_cached', '?')} "
                       f"cached, <span class=\"{'FAIL' if summary.get('cases_failed') else 'PASS'}\">"
                       f"{summary.get('cases_failed', '?')} failed</span>"],
-            ["wall time", f"{float(summary.get('wall_s', float('nan'))):.3g} s"],
+            ["wall time (this invocation)", f"{float(summary.get('wall_s', float('nan'))):.3g} s"
+             + (" - cases taken from earlier invocations or the cache cost their own wall time"
+                " (next rows)" if summary.get('cases_cached') else "")],
             *_machine_rows(v),
             ["settings", _fmt({k: x for k, x in spec.items() if k not in ("levels", "columns", "motions")})]]
     walls = [w for w in summary.get("case_wall_s", []) if isinstance(w, (int, float))]
     if walls:
         rows.append(["case wall time", f"mean {sum(walls) / len(walls):.3g} s, max {max(walls):.3g} s "
                                        f"over {len(walls)} cases"])
+        rows.append(["cases' wall time, summed", f"{sum(walls) / 3600:.3g} h (one worker's time; "
+                                                 f"divide by the workers that ran them in parallel)"])
     titles = {"taguchi": "Taguchi L27 study", "motions": "Tool-motion study", "sweep": "One-factor sweep study"}
     return [f"<h1 id='cover'>{html.escape(titles.get(kind, f'{kind} study'))}: "
             f"<code>{html.escape(folder.resolve().name)}</code></h1>", _table(None, rows, "kv")]

@@ -225,3 +225,18 @@ def test_a_study_folder_from_before_the_effects_still_renders(tag, tmp_path):
     build_study_report(old, pdf=False)
     text = (old / "report.html").read_text()
     assert "id='anova'" in text and "p-values and verdicts: not computed - rerun the study command" in text
+
+
+def test_cover_separates_this_invocations_wall_from_the_cases_wall(tag, tmp_path):
+    # a study rerun from its finished cases takes ~1 s; the cover must not present that as
+    # the study's cost: it says what the wall time is and sums the cases' own wall times
+    folder, summary = tag
+    walls = [w for w in summary["case_wall_s"] if isinstance(w, (int, float))]
+    assert walls
+    text = (folder / "report.html").read_text()
+    assert "wall time (this invocation)" in text
+    m = re.search(r"cases' wall time, summed</td><td>([0-9.e+-]+) h", text)
+    assert m and float(m.group(1)) == pytest.approx(sum(walls) / 3600, rel=1e-2)
+    again = taguchi.run(FailOneCase(EFF, mu=0.05), folder, seeds=3, **QUIET)   # all cached
+    assert again["cases_cached"] > 0
+    assert "cost their own wall time" in (folder / "report.html").read_text()
