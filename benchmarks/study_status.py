@@ -8,7 +8,10 @@ error.json), so it can watch studies that are running.
 `--markdown` prints, per group of cases (motion, or factor = level), K_re of the charge (mean
 +- standard error of the mean over the seeds, [min..max]), K_re of the intact chips, the fines
 fraction and the median DEM wall time per case (the chips run's own, also for a case taken
-from the stage cache): the numbers docs/studies.md quotes.
+from the stage cache): the numbers docs/studies.md quotes. `--late T0` adds the K_re averaged
+over t >= T0 of each seed's K_re(t) (a steadier figure than the one sample at t_end, whose
+fluctuation is of the order of the seed scatter) and, for a sweep, each factor's one-way ANOVA
+(scipy.stats.f_oneway) of both figures - a check of which verdicts depend on the instant.
 
 A study folder is resumed by rerunning the command that made it (its summary.json, once
 written, holds that command; finished cases are cached, `docs/studies.md`).
@@ -48,11 +51,19 @@ def status(folder: Path) -> dict:
             "finished": (folder / "summary.json").exists(), "code": sorted(codes)}
 
 
-def markdown(folder: Path) -> str:
+def late_mean(payload: dict, t0: float) -> float:
+    """Mean of the K_re(t) samples at t >= t0."""
+    c = payload["K_re_t"]
+    vals = [v for t, v in zip(c["t_s"], c["value"]) if t >= t0 - 1e-9]
+    return sum(vals) / len(vals) if vals else float("nan")
+
+
+def markdown(folder: Path, late: float | None = None) -> str:
     """The finished cases of a study, grouped by their tags (motion / factor=level / L27 run)."""
     import math
     man = json.loads((folder / "study.json").read_text())
     groups: dict[str, list[dict]] = {}
+    by_factor: dict[str, dict[float, list[dict]]] = {}
     for c in man["cases"]:
         tags = c.get("tags", {})
         key = (tags.get("motion") or (f"{tags['factor']} = {tags['level']:g}" if "factor" in tags
@@ -60,7 +71,10 @@ def markdown(folder: Path) -> str:
                                       if "run" in tags else c["label"]))
         r = folder / "cases" / c["case_id"][:16] / "result.json"
         if r.exists():
-            groups.setdefault(key, []).append(json.loads(r.read_text())["payload"])
+            pl = json.loads(r.read_text())["payload"]
+            groups.setdefault(key, []).append(pl)
+            if "factor" in tags:
+                by_factor.setdefault(tags["factor"], {}).setdefault(tags["level"], []).append(pl)
         else:
             groups.setdefault(key, [])
 
@@ -73,16 +87,30 @@ def markdown(folder: Path) -> str:
             return f"{m:.3f} (1 seed)"
         se = statistics.stdev(vals) / math.sqrt(len(vals))
         return f"{m:.3f} +- {se:.3f} [{min(vals):.3f}..{max(vals):.3f}]"
-    out = ["| case group | seeds done | K_re (charge) | K_re (intact chips) | fines fraction | "
-           "median DEM wall per case |", "|---|---|---|---|---|---|"]
+    lc = f" K_re mean over t >= {late:g} s |" if late is not None else ""
+    out = ["| case group | seeds done | K_re (charge) |" + lc + " K_re (intact chips) | "
+           "fines fraction | median DEM wall per case |",
+           "|---|---|---|" + ("---|" if lc else "") + "---|---|---|"]
     for key, ps in groups.items():
         walls = [p.get("chips_wall_s", p.get("wall_s")) for p in ps
                  if p.get("chips_wall_s", p.get("wall_s"))]
-        out.append(f"| {key} | {len(ps)} | {ms([p['K_re_final'] for p in ps])} | "
+        lv = f" {ms([late_mean(p, late) for p in ps])} |" if lc else ""
+        out.append(f"| {key} | {len(ps)} | {ms([p['K_re_final'] for p in ps])} |{lv} "
                    f"{ms([p.get('K_re_intact_final') for p in ps])} | "
                    f"{ms([p.get('fines_fraction') for p in ps])} | "
                    f"{statistics.median(walls) / 60:.1f} min |" if walls else
-                   f"| {key} | 0 | - | - | - | - |")
+                   f"| {key} | 0 | - |" + (" - |" if lc else "") + " - | - | - |")
+    if late is not None and by_factor:
+        from scipy.stats import f_oneway
+        out += ["", f"| factor | ANOVA of K_re at t_end: F, p | ANOVA of the mean over t >= "
+                    f"{late:g} s: F, p |", "|---|---|---|"]
+        for name, levels in by_factor.items():
+            if len(levels) < 2 or min(len(v) for v in levels.values()) < 2:
+                continue
+            a = f_oneway(*[[p["K_re_final"] for p in v] for v in levels.values()])
+            b = f_oneway(*[[late_mean(p, late) for p in v] for v in levels.values()])
+            out.append(f"| {name} | {a.statistic:.3g}, {a.pvalue:.2g} | {b.statistic:.3g}, "
+                       f"{b.pvalue:.2g} |")
     return "\n".join(out)
 
 
@@ -91,10 +119,13 @@ def main(argv=None):
     ap.add_argument("folders", nargs="+", type=Path)
     ap.add_argument("--workers", type=int, default=2, help="for the projection")
     ap.add_argument("--markdown", action="store_true", help="print the finished cases as a table")
+    ap.add_argument("--late", type=float, default=None, metavar="T0",
+                    help="with --markdown: also K_re averaged over t >= T0 (s) and, for a sweep, "
+                         "the ANOVA of both figures")
     a = ap.parse_args(argv)
     if a.markdown:
         for f in a.folders:
-            print(f"{f.name}:\n{markdown(f)}\n")
+            print(f"{f.name}:\n{markdown(f, a.late)}\n")
         return 0
     total_left = 0.0
     for f in a.folders:
