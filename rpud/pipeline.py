@@ -317,13 +317,7 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
             result = stage.module.solve(run_params, progress=progress, **kwargs)
         wall = time.perf_counter() - t0
         if use_cache:
-            try:
-                cache_file.parent.mkdir(parents=True, exist_ok=True)
-                result.to_npz(cache_file)
-                _store_artifacts(out_dir, cache_file.with_suffix(".files"))
-                atomic_write_json(meta_file, {"wall_s": wall, "stage": stage.name})
-            except OSError as exc:
-                log.warning("%s: could not write the cache (%s)", stage.name, exc)
+            _store_cache(stage, key, result, out_dir, wall)
     elif cached:
         _restore_artifacts(cache_file.with_suffix(".files"), out_dir)
     result.to_npz(out_dir / "result.npz")
@@ -394,9 +388,27 @@ def accuracy_estimates(name: str, params: Any, result: Any) -> tuple[dict, list]
     return estimates(name, params, result)
 
 
+def _store_cache(stage: Stage, key: str, result, out_dir: Path, wall: float) -> None:
+    """Write a finished stage result (and the files it exported into out_dir) to the stage
+    cache under ``key``; a cache that cannot be written is a warning, not an error."""
+    cache_file = cache_dir() / stage.name / f"{key}.npz"
+    try:
+        cache_file.parent.mkdir(parents=True, exist_ok=True)
+        result.to_npz(cache_file)
+        _store_artifacts(out_dir, cache_file.with_suffix(".files"))
+        atomic_write_json(cache_file.with_suffix(".json"), {"wall_s": wall, "stage": stage.name})
+    except OSError as exc:
+        log.warning("%s: could not write the cache (%s)", stage.name, exc)
+
+
 def resume(stage: Stage, checkpoint: Path, folder: Path, *, force: bool = False,
-           quiet: bool = False, command: list[str] | None = None) -> RunOutcome:
-    """Continue an interrupted run of ``stage`` from its checkpoint into ``folder``."""
+           quiet: bool = False, command: list[str] | None = None,
+           cache_key: str | None = None) -> RunOutcome:
+    """Continue an interrupted run of ``stage`` from its checkpoint into ``folder``. With
+    ``cache_key`` (the :func:`stage_key` of the config the checkpointed run was started from -
+    only the caller knows it; the checkpoint does not carry upstream keys) the finished result
+    also goes to the stage cache, as an uninterrupted run's does; its cached wall time is the
+    resumed part's."""
     checkpoint = Path(checkpoint)
     if not checkpoint.exists():
         raise RunError(f"--resume {checkpoint}: no such checkpoint")
@@ -415,6 +427,8 @@ def resume(stage: Stage, checkpoint: Path, folder: Path, *, force: bool = False,
         wall = time.perf_counter() - t0
         result.to_npz(out_dir / "result.npz")
         files = list(result.export(out_dir) or [])
+        if cache_key:
+            _store_cache(stage, cache_key, result, out_dir, wall)
         s = dict(result.summary())
         s.update(wall_s=wall, cached=False, coupled_to=[], resumed_from=str(checkpoint),
                  files=[_relative(f, folder) for f in files])

@@ -119,14 +119,19 @@ class PipelineRunner:
     def run(self, case: Case, folder: Path) -> dict:
         """Run the case into ``folder`` (the case's ``run/``); a case whose earlier run was
         stopped goes on from its last chips checkpoint (:meth:`_resumable`)."""
-        from ..pipeline import resume, run
+        from ..pipeline import resume, run, stage_key
         config, stages = self.config(case)
         folder = Path(folder)
         case_id = config.hash()
         ckpt = self._resumable(folder, case_id, case)
         if ckpt is not None:
-            outcome = resume(stages["chips"], ckpt, folder, force=True, quiet=True,
-                             command=["rpud", "study", case.label, "(resumed)"])
+            chips, params = stages["chips"], config.sections["chips"]
+            # an uncoupled case's stage key is known here, so the resumed result is cached as
+            # an uninterrupted one is; a coupled case's key rests on its upstream stages' keys,
+            # which a resume does not compute: not cached
+            key = None if chips.needs(params) else stage_key(chips, params, {})
+            outcome = resume(chips, ckpt, folder, force=True, quiet=True,
+                             command=["rpud", "study", case.label, "(resumed)"], cache_key=key)
         else:
             from ..io import atomic_write_json
             folder.parent.mkdir(parents=True, exist_ok=True)

@@ -58,10 +58,17 @@ def test_a_stopped_case_resumes_from_its_checkpoint_to_the_same_result(tmp_path,
     child.wait()
     assert (folder.parent / RUN_MARK).is_file() and ckpt.is_file()
     assert not (folder / "summary.json").exists()        # it was stopped, not finished
+    monkeypatch.setenv("RPUD_CACHE", str(tmp_path / "cache-resume"))   # empty: no hit
     again = _runner().run(_case(), folder)
     assert again.get("resumed_at_steps"), "the second run started over instead of resuming"
     assert again["K_re_final"] == whole["K_re_final"]
     assert again["K_re_t"] == whole["K_re_t"]
+    # the resumed result went to the stage cache: the same case elsewhere is read from it
+    third = tmp_path / "third" / "run"
+    from_cache = _runner().run(_case(), third)
+    assert json.loads((third / "summary.json").read_text())["chips"]["cached"] is True
+    assert from_cache["K_re_final"] == whole["K_re_final"]
+    assert from_cache["K_re_t"] == whole["K_re_t"]
 
 
 def test_a_checkpoint_of_other_code_is_not_resumed(tmp_path, monkeypatch):
