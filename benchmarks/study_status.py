@@ -11,7 +11,8 @@ fraction and the median DEM wall time per case (the chips run's own, also for a 
 from the stage cache): the numbers docs/studies.md quotes. `--late T0` adds the K_re averaged
 over t >= T0 of each seed's K_re(t) (a steadier figure than the one sample at t_end, whose
 fluctuation is of the order of the seed scatter) and, for a sweep, each factor's one-way ANOVA
-(scipy.stats.f_oneway) of both figures - a check of which verdicts depend on the instant.
+(`rpud.studies.analysis.one_way_anova`, the study's own) of both figures - a check of which
+verdicts depend on the instant.
 
 A study folder is resumed by rerunning the command that made it (its summary.json, once
 written, holds that command; finished cases are cached, `docs/studies.md`).
@@ -101,16 +102,15 @@ def markdown(folder: Path, late: float | None = None) -> str:
                    f"{statistics.median(walls) / 60:.1f} min |" if walls else
                    f"| {key} | 0 | - |" + (" - |" if lc else "") + " - | - | - |")
     if late is not None and by_factor:
-        from scipy.stats import f_oneway
+        from rpud.studies.analysis import one_way_anova
         out += ["", f"| factor | ANOVA of K_re at t_end: F, p | ANOVA of the mean over t >= "
                     f"{late:g} s: F, p |", "|---|---|---|"]
         for name, levels in by_factor.items():
             if len(levels) < 2 or min(len(v) for v in levels.values()) < 2:
                 continue
-            a = f_oneway(*[[p["K_re_final"] for p in v] for v in levels.values()])
-            b = f_oneway(*[[late_mean(p, late) for p in v] for v in levels.values()])
-            out.append(f"| {name} | {a.statistic:.3g}, {a.pvalue:.2g} | {b.statistic:.3g}, "
-                       f"{b.pvalue:.2g} |")
+            a = one_way_anova([[p["K_re_final"] for p in v] for v in levels.values()])
+            b = one_way_anova([[late_mean(p, late) for p in v] for v in levels.values()])
+            out.append(f"| {name} | {a.F:.3g}, {a.p:.2g} | {b.F:.3g}, {b.p:.2g} |")
     return "\n".join(out)
 
 

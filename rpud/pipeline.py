@@ -291,7 +291,7 @@ def _run_stage(stage: Stage, config: Config, done: dict[str, StageRun], folder: 
     coupled = stage.needs(params)
     upstream = {u: done[u].result for u in coupled}
     key = stage_key(stage, params, {u: done[u].key for u in coupled})
-    cache_file = cache_dir() / stage.name / f"{key}.npz"
+    cache_file = _cache_file(stage, key)
     meta_file = cache_file.with_suffix(".json")
     out_dir = folder / stage.name
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -388,10 +388,15 @@ def accuracy_estimates(name: str, params: Any, result: Any) -> tuple[dict, list]
     return estimates(name, params, result)
 
 
+def _cache_file(stage: Stage, key: str) -> Path:
+    """The stage cache entry of ``key`` (its .json meta and .files beside it)."""
+    return cache_dir() / stage.name / f"{key}.npz"
+
+
 def _store_cache(stage: Stage, key: str, result, out_dir: Path, wall: float) -> None:
     """Write a finished stage result (and the files it exported into out_dir) to the stage
     cache under ``key``; a cache that cannot be written is a warning, not an error."""
-    cache_file = cache_dir() / stage.name / f"{key}.npz"
+    cache_file = _cache_file(stage, key)
     try:
         cache_file.parent.mkdir(parents=True, exist_ok=True)
         result.to_npz(cache_file)

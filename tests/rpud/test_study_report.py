@@ -5,6 +5,7 @@ import base64
 import csv
 import json
 import re
+import shutil
 
 import pytest
 
@@ -237,6 +238,8 @@ def test_cover_separates_this_invocations_wall_from_the_cases_wall(tag, tmp_path
     assert "wall time (this invocation)" in text
     m = re.search(r"cases' wall time, summed</td><td>([0-9.e+-]+) h", text)
     assert m and float(m.group(1)) == pytest.approx(sum(walls) / 3600, rel=1e-2)
-    again = taguchi.run(FailOneCase(EFF, mu=0.05), folder, seeds=3, **QUIET)   # all cached
+    copy = tmp_path / "rerun"                          # the module's folder stays as it is
+    shutil.copytree(folder, copy)
+    again = taguchi.run(FailOneCase(EFF, mu=0.05), copy, seeds=3, **QUIET)     # all cached
     assert again["cases_cached"] > 0
-    assert "cost their own wall time" in (folder / "report.html").read_text()
+    assert "cost their own wall time" in (copy / "report.html").read_text()
