@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .._jit import njit
+from .._jit import njit, njit_inline
 
 
 @njit
@@ -132,53 +132,62 @@ def quat_from_matrix(m) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
+#: half-angles |a| <= this take the Taylor polynomials of `cos_sin_half` (its docstring)
+SMALL_HALF_ANGLE = 2.0 ** -7
+
+
 @njit
-def _rotate_about_body_axis(q, lb, k, phi):
-    """Piece R_k(phi) of the splitting: q <- q (cos phi/2, sin phi/2 e_k), L_b <- R_k^T L_b."""
-    ch = math.cos(0.5 * phi)
-    sh = math.sin(0.5 * phi)
+def cos_sin_half(a):
+    """(cos a, sin a). For |a| <= SMALL_HALF_ANGLE (a body step turns by ~1e-4 rad, so almost
+    always) the Taylor polynomials to a^8 and a^7: the first omitted terms, a^10/10! and a^9/9!,
+    are below 3e-23 relative there, far under half an ulp (1.1e-16), so the result is the
+    rounded polynomial, within ~1 ulp of libm's; beyond it libm's cos and sin (a sincos call of
+    ~12 ns, which was half of a body's rotation; docs/performance.md)."""
+    if abs(a) <= SMALL_HALF_ANGLE:
+        a2 = a * a
+        c = 1.0 - a2 * (0.5 - a2 * (1.0 / 24.0 - a2 * (1.0 / 720.0 - a2 * (1.0 / 40320.0))))
+        s = a * (1.0 - a2 * (1.0 / 6.0 - a2 * (1.0 / 120.0 - a2 * (1.0 / 5040.0))))
+        return c, s
+    return math.cos(a), math.sin(a)
+
+
+@njit_inline
+def _about_body_axis(w, x, y, z, l0, l1, l2, k, phi):
+    """Piece R_k(phi) of the splitting on scalars: q <- q (cos phi/2, sin phi/2 e_k),
+    L_b <- R_k^T L_b; returns the new (w, x, y, z, L_0, L_1, L_2)."""
+    ch, sh = cos_sin_half(0.5 * phi)
     c = ch * ch - sh * sh   # cos phi
     s = 2.0 * sh * ch       # sin phi
-    w, x, y, z = q[0], q[1], q[2], q[3]
     if k == 0:
-        q[0] = w * ch - x * sh
-        q[1] = x * ch + w * sh
-        q[2] = y * ch + z * sh
-        q[3] = z * ch - y * sh
-        l1, l2 = lb[1], lb[2]
-        lb[1] = c * l1 + s * l2
-        lb[2] = -s * l1 + c * l2
-    elif k == 1:
-        q[0] = w * ch - y * sh
-        q[1] = x * ch - z * sh
-        q[2] = y * ch + w * sh
-        q[3] = z * ch + x * sh
-        l0, l2 = lb[0], lb[2]
-        lb[0] = c * l0 - s * l2
-        lb[2] = s * l0 + c * l2
-    else:
-        q[0] = w * ch - z * sh
-        q[1] = x * ch + y * sh
-        q[2] = y * ch - x * sh
-        q[3] = z * ch + w * sh
-        l0, l1 = lb[0], lb[1]
-        lb[0] = c * l0 + s * l1
-        lb[1] = -s * l0 + c * l1
+        return (w * ch - x * sh, x * ch + w * sh, y * ch + z * sh, z * ch - y * sh,
+                l0, c * l1 + s * l2, -s * l1 + c * l2)
+    if k == 1:
+        return (w * ch - y * sh, x * ch - z * sh, y * ch + w * sh, z * ch + x * sh,
+                c * l0 - s * l2, l1, s * l0 + c * l2)
+    return (w * ch - z * sh, x * ch + y * sh, y * ch - x * sh, z * ch + w * sh,
+            c * l0 + s * l1, -s * l0 + c * l1, l2)
+
+
+@njit_inline
+def free_rotor(w, x, y, z, l0, l1, l2, i0, i1, i2, dt):
+    """Free rotation over dt by the symmetric splitting (module docstring) on scalars: the
+    quaternion (w, x, y, z) and the body angular momentum L_b; returns both, |q| renormalised."""
+    h = 0.5 * dt
+    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 0, h * l0 / i0)
+    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 1, h * l1 / i1)
+    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 2, dt * l2 / i2)
+    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 1, h * l1 / i1)
+    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 0, h * l0 / i0)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    return w / n, x / n, y / n, z / n, l0, l1, l2
 
 
 @njit
 def free_rotor_step(q, lb, inertia, dt):
-    """Free rotation over dt by the symmetric splitting (module docstring); q (4,) and the
-    body angular momentum lb (3,) are updated in place; inertia (3,) principal moments."""
-    h = 0.5 * dt
-    _rotate_about_body_axis(q, lb, 0, h * lb[0] / inertia[0])
-    _rotate_about_body_axis(q, lb, 1, h * lb[1] / inertia[1])
-    _rotate_about_body_axis(q, lb, 2, dt * lb[2] / inertia[2])
-    _rotate_about_body_axis(q, lb, 1, h * lb[1] / inertia[1])
-    _rotate_about_body_axis(q, lb, 0, h * lb[0] / inertia[0])
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    for i in range(4):
-        q[i] /= n
+    """`free_rotor` on arrays: q (4,) and the body angular momentum lb (3,) updated in place;
+    inertia (3,) principal moments."""
+    q[0], q[1], q[2], q[3], lb[0], lb[1], lb[2] = free_rotor(
+        q[0], q[1], q[2], q[3], lb[0], lb[1], lb[2], inertia[0], inertia[1], inertia[2], dt)
 
 
 @njit
@@ -206,34 +215,46 @@ def drift_bodies(com, vel, dt, frozen):
         com[b, 2] += dt * vel[b, 2]
 
 
-@njit
-def _rotate_body(quat, lw, inertia, dt, i, lb):
-    """Drift of the rotation of body i (lb: a (3,) work array)."""
-    q = quat[i]
-    lb[0], lb[1], lb[2] = rotate_scalar(q[0], -q[1], -q[2], -q[3],
-                                        lw[i, 0], lw[i, 1], lw[i, 2])
-    free_rotor_step(q, lb, inertia[i], dt)
-    lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(q[0], q[1], q[2], q[3],
-                                                 lb[0], lb[1], lb[2])
+@njit_inline
+def _rotate_body(quat, lw, inertia, dt, i):
+    """Drift of the rotation of body i: L_b = R(q)^T L_w, the free rotor, L_w = R(q) L_b."""
+    w, x, y, z = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
+    l0, l1, l2 = rotate_scalar(w, -x, -y, -z, lw[i, 0], lw[i, 1], lw[i, 2])
+    w, x, y, z, l0, l1, l2 = free_rotor(w, x, y, z, l0, l1, l2,
+                                        inertia[i, 0], inertia[i, 1], inertia[i, 2], dt)
+    quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = w, x, y, z
+    lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(w, x, y, z, l0, l1, l2)
 
 
 @njit
 def rotate_bodies(quat, lw, inertia, dt):
     """Drift of every body: quat (n, 4), world angular momentum lw (n, 3) and principal
     moments inertia (n, 3); in place. Kicks (lw += dt/2 torque) are done by the caller."""
-    lb = np.empty(3)
     for i in range(quat.shape[0]):
-        _rotate_body(quat, lw, inertia, dt, i, lb)
+        _rotate_body(quat, lw, inertia, dt, i)
+
+
+@njit_inline
+def body_omega(quat, lw, inertia, b):
+    """World angular velocity of body b: w = R I^-1 R^T L_w."""
+    w, x, y, z = quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3]
+    a, c, d = rotate_scalar(w, -x, -y, -z, lw[b, 0], lw[b, 1], lw[b, 2])
+    return rotate_scalar(w, x, y, z, a / inertia[b, 0], c / inertia[b, 1], d / inertia[b, 2])
+
+
+@njit_inline
+def point_velocity(vel, omega, b, r0, r1, r2):
+    """Velocity of the point at R(q) offset = r from the centre of body b: v_com + w x r."""
+    return (vel[b, 0] + omega[b, 1] * r2 - omega[b, 2] * r1,
+            vel[b, 1] + omega[b, 2] * r0 - omega[b, 0] * r2,
+            vel[b, 2] + omega[b, 0] * r1 - omega[b, 1] * r0)
 
 
 @njit
 def angular_velocity(quat, lw, inertia, out):
     """World angular velocity w = R I^-1 R^T L_w of every body into out (n, 3)."""
     for i in range(quat.shape[0]):
-        w, x, y, z = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
-        a, b, c = rotate_scalar(w, -x, -y, -z, lw[i, 0], lw[i, 1], lw[i, 2])
-        out[i, 0], out[i, 1], out[i, 2] = rotate_scalar(w, x, y, z, a / inertia[i, 0],
-                                                        b / inertia[i, 1], c / inertia[i, 2])
+        out[i, 0], out[i, 1], out[i, 2] = body_omega(quat, lw, inertia, i)
 
 
 @njit
@@ -255,9 +276,7 @@ def sphere_velocities(com, vel, omega, quat, owner, offsets, out):
         b = owner[s]
         r = rotate_scalar(quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3],
                           offsets[s, 0], offsets[s, 1], offsets[s, 2])
-        out[s, 0] = vel[b, 0] + omega[b, 1] * r[2] - omega[b, 2] * r[1]
-        out[s, 1] = vel[b, 1] + omega[b, 2] * r[0] - omega[b, 0] * r[2]
-        out[s, 2] = vel[b, 2] + omega[b, 0] * r[1] - omega[b, 1] * r[0]
+        out[s, 0], out[s, 1], out[s, 2] = point_velocity(vel, omega, b, r[0], r[1], r[2])
 
 
 @njit
@@ -326,22 +345,42 @@ def integrate_second(com, vel, quat, lw, inv_mass, inertia, frozen, owner, offse
 
 
 @njit
+def follow_live(com, vel, quat, lw, inertia, frozen, owner, offsets, omega, x, v, w):
+    """`sync_spheres` for the unfrozen bodies only, one rotation R(q) offset per sphere for its
+    position and its velocity: a frozen (parked) body does not move, so its spheres keep what
+    the full `sync_spheres` gave them when it was parked."""
+    for b in range(quat.shape[0]):
+        if frozen[b]:
+            continue
+        omega[b, 0], omega[b, 1], omega[b, 2] = body_omega(quat, lw, inertia, b)
+    for s in range(owner.shape[0]):
+        b = owner[s]
+        if frozen[b]:
+            continue
+        r0, r1, r2 = rotate_scalar(quat[b, 0], quat[b, 1], quat[b, 2], quat[b, 3],
+                                   offsets[s, 0], offsets[s, 1], offsets[s, 2])
+        x[s, 0] = com[b, 0] + r0
+        x[s, 1] = com[b, 1] + r1
+        x[s, 2] = com[b, 2] + r2
+        v[s, 0], v[s, 1], v[s, 2] = point_velocity(vel, omega, b, r0, r1, r2)
+        w[s, 0] = omega[b, 0]
+        w[s, 1] = omega[b, 1]
+        w[s, 2] = omega[b, 2]
+
+
+@njit
 def integrate_first(com, vel, quat, lw, inv_mass, inertia, frozen, owner, offsets, f, t,
                     bforce, btorque, omega, x, v, w, g0, g1, g2, dt, pending):
     """Phase 1 for the bodies (the pending second half of the last step first): kick over
-    dt/2, drift, rotation (a frozen body's angular momentum is kept), the spheres follow."""
+    dt/2, drift, rotation, then the spheres follow; frozen bodies are not integrated (they
+    were parked at rest: zero velocity and angular momentum) and their spheres not touched."""
     if pending:     # the bodies' half of phase 8; its sphere velocities and spins would be
         #             overwritten below before anything reads them, so they are not computed
         gather_wrench(com, quat, owner, offsets, f, t, bforce, btorque)
         kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
     kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
     drift_bodies(com, vel, dt, frozen)
-    lb = np.empty(3)
     for i in range(quat.shape[0]):
-        if frozen[i]:
-            k0, k1, k2 = lw[i, 0], lw[i, 1], lw[i, 2]
-            _rotate_body(quat, lw, inertia, dt, i, lb)
-            lw[i, 0], lw[i, 1], lw[i, 2] = k0, k1, k2
-        else:
-            _rotate_body(quat, lw, inertia, dt, i, lb)
-    sync_spheres(com, vel, quat, lw, inertia, owner, offsets, omega, x, v, w)
+        if not frozen[i]:
+            _rotate_body(quat, lw, inertia, dt, i)
+    follow_live(com, vel, quat, lw, inertia, frozen, owner, offsets, omega, x, v, w)

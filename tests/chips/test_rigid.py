@@ -214,3 +214,59 @@ def test_incline_tipping_threshold():
     assert tilt < 0.2 and abs(dx) < 5e-3  # static deflection of the compliant contacts only
     dx, tilt = incline_run(p, math.radians(47.0), 2.0, 5.0)
     assert tilt > 5.0  # (the overturning torque starts from zero at the threshold: slow start)
+
+
+def test_small_half_angle_cos_sin_within_one_ulp_of_libm():
+    """The rotor's cos/sin of a half-angle (Taylor polynomials below SMALL_HALF_ANGLE, libm
+    above) against math.cos/sin: within 1 ulp on both sides of the switch, and exactly libm's
+    above it (a wrong coefficient or a missing term gives >> 1 ulp near the switch)."""
+    rng = np.random.default_rng(3)
+    a0 = R.SMALL_HALF_ANGLE
+    small = np.concatenate([rng.uniform(-a0, a0, 20000), 10.0 ** rng.uniform(-12, np.log10(a0),
+                                                                            20000),
+                            [a0, -a0, 0.0, 1e-300]])
+    for a in small:
+        c, s = R.cos_sin_half(a)
+        assert abs(c - math.cos(a)) <= np.spacing(math.cos(a))
+        assert abs(s - math.sin(a)) <= np.spacing(abs(math.sin(a))) or s == math.sin(a)
+    for a in (np.nextafter(a0, 1.0), 0.01, -0.3, 2.0):
+        assert R.cos_sin_half(a) == (math.cos(a), math.sin(a))
+
+
+def test_frozen_bodies_are_not_integrated_and_their_spheres_stay():
+    """integrate_first leaves a frozen (parked) body and its spheres exactly as parked, and
+    integrates the others as rotate_bodies + sync_spheres would (to round-off)."""
+    rng = np.random.default_rng(5)
+    nb = 6
+    quat = np.array([rand_quat(rng) for _ in range(nb)])
+    com = rng.normal(size=(nb, 3))
+    vel = rng.normal(size=(nb, 3))
+    ine = 1.0 + rng.random((nb, 3))
+    lw = rng.normal(size=(nb, 3))
+    frozen = np.zeros(nb, dtype=np.bool_)
+    frozen[[1, 4]] = True   # moving and spinning: "not integrated" must hold whatever they carry
+    owner = np.repeat(np.arange(nb), 2)
+    off = 0.1 * rng.normal(size=(2 * nb, 3))
+    z3 = lambda n: np.zeros((n, 3))  # noqa: E731
+    omega, x, v, w = z3(nb), z3(2 * nb), z3(2 * nb), z3(2 * nb)
+    R.sync_spheres(com, vel, quat, lw, ine, owner, off, omega, x, v, w)
+    before = [a.copy() for a in (quat, com, x, v, w)]
+    before_lw = lw.copy()
+    q_ref, lw_ref = quat.copy(), lw.copy()
+    dt = 1e-3
+    R.rotate_bodies(q_ref, lw_ref, ine, dt)
+    R.integrate_first(com, vel, quat, lw, np.ones(nb), ine, frozen, owner, off, z3(2 * nb),
+                      z3(2 * nb), z3(nb), z3(nb), omega, x, v, w, 0.0, 0.0, 0.0, dt, False)
+    sf = frozen[owner]
+    for a, b in zip((quat, com), before[:2]):
+        assert np.array_equal(a[frozen], b[frozen])
+    assert np.array_equal(lw[frozen], before_lw[frozen])
+    for a, b in zip((x, v, w), before[2:]):
+        assert np.array_equal(a[sf], b[sf])
+    live = ~frozen
+    assert np.allclose(quat[live], q_ref[live], rtol=0, atol=1e-15)
+    assert np.allclose(lw[live], lw_ref[live], rtol=0, atol=1e-14)
+    xs, vs, ws = z3(2 * nb), z3(2 * nb), z3(2 * nb)
+    R.sync_spheres(com, vel, quat, lw, ine, owner, off, z3(nb), xs, vs, ws)
+    for a, b in ((x, xs), (v, vs), (w, ws)):
+        assert np.allclose(a[~sf], b[~sf], rtol=0, atol=1e-14)
