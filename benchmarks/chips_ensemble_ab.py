@@ -99,6 +99,14 @@ def main(argv=None):
     return 0
 
 
+def summary_equal(a: dict, b: dict) -> bool:
+    """Every figure of two runs' summaries equal, timings (wall, rates) left out."""
+    skip = ("tag", "tree")
+    keys = [k for k in set(a) | set(b) if k not in skip and "wall" not in k
+            and "per_s" not in k]
+    return all(a.get(k) == b.get(k) for k in keys)
+
+
 def report(path: str, seeds: list[int]):
     import numpy as np
     from chips import ensemble as E
@@ -107,6 +115,14 @@ def report(path: str, seeds: list[int]):
     by = {t: {r["seed"]: r for r in rows if r["tag"] == t} for t in ("A", "B")}
     s = [k for k in seeds if k in by["A"] and k in by["B"]]
     print(f"\n{len(s)} seeds on both: {s}")
+    same = [k for k in s if summary_equal(by["A"][k], by["B"][k])]
+    print(f"bit-identical summaries (every figure but timings): {len(same)} of {len(s)}"
+          + (f" (seeds {same})" if same and len(same) < len(s) else ""))
+    if len(s) < 2:
+        for k in s:
+            print(f"seed {k}: " + ", ".join(f"{f} A {by['A'][k].get(f)} B {by['B'][k].get(f)}"
+                                             for f in FIGURES))
+        return
     print(f"{'figure':20s} {'A mean +- 95 %':>22s} {'B mean +- 95 %':>22s} "
           f"{'B - A (Welch)':>20s} {'paired':>9s}  resolved")
     for key in FIGURES + ("particle_steps_per_s",):

@@ -28,6 +28,12 @@ from .._jit import njit
 from . import auger as A
 from .walls import wall_geometry
 
+#: a listed pair with |x_i - x_j|^2 > APART (r_i + r_j)^2 is apart by a relative margin of 5e-10,
+#: far beyond round-off (~1e-16): skipped before the square root, exactly as the overlap test
+#: after it would skip it (most listed pairs do not touch; the per-step scan was 10 % of a
+#: paper step, docs/performance.md)
+APART = 1.0 + 1e-9
+
 #: surface touch bits of a component
 TOUCH_STATIC = 1
 TOUCH_MOVING = 2
@@ -92,8 +98,12 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
             dx = x[i, 0] - x[j, 0]
             dy = x[i, 1] - x[j, 1]
             dz = x[i, 2] - x[j, 2]
-            d = math.sqrt(dx * dx + dy * dy + dz * dz)
-            delta = r[i] + r[j] - d
+            dd = dx * dx + dy * dy + dz * dz
+            rs = r[i] + r[j]
+            if dd > APART * rs * rs:    # certainly apart: the test below would skip it too
+                continue
+            d = math.sqrt(dd)
+            delta = rs - d
             if delta <= 0.0 or d == 0.0:
                 continue
             vn = ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy

@@ -274,29 +274,38 @@ def test_crushing_rule_removes_pinched_chips_and_conserves_mass():
 
 
 @pytest.mark.slow
-def test_taguchi_l27_run20_seed1_completes():
+def test_taguchi_l27_run20_completes_and_the_strength_rule_stops_wedge_releases():
     # the fast-preset study case stopped by the watchdog before docs/chips_checkpoint.md's fix:
-    # A = 0.6 mm, f = 0 (no vibration), 120 r/min, g = 0, lift angle 25 deg, seed 1. Chips
-    # wedged between the shaft and the wall are released at t = 0.333 s at 1.2 m/s (65 x
-    # the rim speed): physical, within the time step's design speed -> runs, and says so
-    # with the crushing rule off (the case as first found); with the strength rule (the
-    # default since issue 16) the wall-side chip of the wedge breaks by pinch before the
-    # wedge stores its energy: no burst, overlaps within the real crushing overlap
-    out = {}
-    for rule in ("off", "strength"):
-        p = chips.Params(threads=1, seed=1, gravity=0.0,
+    # A = 0.6 mm, f = 0 (no vibration), 120 r/min, g = 0, lift angle 25 deg. On the machine it
+    # was found on, seed 1's chips wedged between the shaft and the wall are released at
+    # t = 0.333 s at 1.2 m/s (65 x the rim speed): physical, within the time step's design
+    # speed -> runs, and says so with the crushing rule off (the case as first found); with the
+    # strength rule (the default since issue 16) the wall-side chip of the wedge breaks by pinch
+    # before the wedge stores its energy: no burst, overlaps within the real crushing overlap.
+    # Whether a packing wedges is chaotic - another machine's last bits give seed 1 another
+    # packing (no wedge on the AMD EPYC AVX2 machine of 2026-12-24) - so the seeds are searched
+    # for the first release; every run on the way must complete.
+    def run(seed, rule):
+        p = chips.Params(threads=1, seed=seed, gravity=0.0,
                          tool=Tool(source="prescribed", amplitude=0.6e-3, frequency=0.0,
                                    speed_rpm=120.0),
                          auger=T.Auger(lift_angle_deg=25.0),
                          transport=T.Transport(d_min=0.4e-3, d_max=0.8e-3, t_end=0.5,
                                                sample_dt=5e-3),
                          crushing=Crushing(rule=rule))
-        out[rule] = s = chips.solve(p).summary()
+        s = chips.solve(p).summary()
         assert s["t_end_s"] >= 0.5 and s["leaked"] == 0
         assert s["v_max_m_s"] < p.impact_velocity * np.sqrt(p.watchdog_factor)
-    off, on = out["off"], out["strength"]
-    assert off["v_max_m_s"] > 10 * off["scene_speed_m_s"] and off["crushed"] == 0
+        return s
+    for seed in range(1, 7):
+        off = run(seed, "off")
+        if off["v_max_m_s"] > 10 * off["scene_speed_m_s"]:
+            break
+    else:
+        pytest.skip("no wedge release in seeds 1-6 with these last bits (every run completed)")
+    assert off["crushed"] == 0
     assert any("released" in w and "m/s" in w for w in off["warnings"])
+    on = run(seed, "strength")
     assert on["crushed_by_cause"]["pinch"]["chips"] >= 1
     assert on["v_max_m_s"] < 0.25 * off["v_max_m_s"]
     assert on["max_overlap_ratio"] < 0.1
