@@ -12,6 +12,7 @@ Setting NUMBA_DISABLE_JIT=1 runs every kernel as plain Python (slow, for debuggi
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
 # Idle OpenMP threads sleep instead of spinning: on a shared 2-core machine spinning threads
@@ -21,21 +22,30 @@ os.environ.setdefault("OMP_WAIT_POLICY", "passive")
 
 import numba  # noqa: E402
 
+from rpud.jitcache import cache_folder, jit  # noqa: E402
+
 numba.config.THREADING_LAYER = "omp"
+
+_HERE = Path(__file__).resolve().parent
+#: the kernels' cache folder, by the digest of this file and chips/kernels/*.py (the kernels
+#: import nothing else): a change to any of them compiles every kernel afresh once (numba's own
+#: cache would keep a kernel whose inlined helper in another file changed; rpud/jitcache.py)
+CACHE_FOLDER = cache_folder("chips", [_HERE / "_jit.py", *sorted((_HERE / "kernels").glob("*.py"))])
 
 _OPTS = dict(cache=True, fastmath=True, nogil=True, error_model="numpy", boundscheck=False)
 
 #: serial kernel decorator
-njit = numba.njit(**_OPTS)
+njit = jit(CACHE_FOLDER, **_OPTS)
 #: row functions called from kernels with many array arguments: inlined at the numba IR level
 #: (a real call would pay the NRT reference counting of every array argument, per row)
-njit_inline = numba.njit(inline="always", **_OPTS)
+njit_inline = jit(CACHE_FOLDER, inline="always", **_OPTS)
 #: parallel kernel decorator (uses numba.prange)
-pjit = numba.njit(parallel=True, **_OPTS)
+pjit = jit(CACHE_FOLDER, parallel=True, **_OPTS)
 #: parallel kernel whose floating-point results must not depend on how the code is split
 #: (fastmath without reassociation; fused multiply-add contraction is still allowed)
-pjit_strict = numba.njit(parallel=True, **{**_OPTS, "fastmath": {"nnan", "ninf", "nsz", "arcp",
-                                                                  "contract", "afn"}})
+pjit_strict = jit(CACHE_FOLDER, parallel=True, **{**_OPTS, "fastmath": {"nnan", "ninf", "nsz",
+                                                                        "arcp", "contract",
+                                                                        "afn"}})
 prange = numba.prange
 
 JIT_DISABLED = bool(numba.config.DISABLE_JIT)

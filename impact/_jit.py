@@ -4,11 +4,21 @@ The OpenMP threading layer is fixed because TBB ran 13x slower on the project ma
 (docs/architecture.md). ``NUMBA_DISABLE_JIT=1`` turns the kernels into plain Python.
 """
 import os
+from pathlib import Path
 
 os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
 
 import numba  # noqa: E402
 
+from rpud.jitcache import cache_folder, jit  # noqa: E402
+
 numba.config.THREADING_LAYER = "omp"
 
-njit = numba.njit
+#: the kernels' cache folder, by the digest of the sources they are built from (rpud/jitcache.py:
+#: numba's own cache keeps a kernel whose helper or constants in another file changed)
+CACHE_FOLDER = cache_folder("impact", [*sorted(Path(__file__).resolve().parent.glob("*.py"))])
+
+
+def njit(**options):
+    """numba.njit(**options); with cache=True the cache is kept in CACHE_FOLDER."""
+    return jit(CACHE_FOLDER, **options)

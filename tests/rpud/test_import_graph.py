@@ -14,7 +14,7 @@ STAGES = PKGS[1:]
 # modules that import nothing of the project and may be used by every stage (STYLE.md); "rpud"
 # is the package's __init__ (it only sets the numba threading layer), which `from rpud import
 # npz` runs
-LEAVES = {"rpud", "rpud.fields", "rpud.npz", "rpud.io", "transducer.materials"}
+LEAVES = {"rpud", "rpud.fields", "rpud.npz", "rpud.io", "rpud.jitcache", "transducer.materials"}
 
 
 def _modules() -> dict[str, Path]:
