@@ -4,7 +4,8 @@ a change of the physics? (issue 18; docs/performance.md, the rotor lever)
 A flow of chips is chaotic, so a change of the last bits gives each packing another K_re. The
 question is answered the way chips/ensemble.py says: run the same seeds on both checkouts and
 compare the ensemble means with their Welch interval (and the paired one beside it); a
-difference is resolved only when its interval excludes 0.
+difference is resolved only as `chips.ensemble.resolved` rules (its interval excludes 0 and it
+exceeds the half-width of A's mean, A being the reference).
 
     python benchmarks/chips_ensemble_ab.py --a /path/to/old/checkout --b . --seeds 2-16
     python benchmarks/chips_ensemble_ab.py --a ../old --b . --preset fast \\
@@ -131,7 +132,7 @@ def report(path: str, seeds: list[int]):
         xa = np.array([by["A"][k][key] for k in s], float)
         xb = np.array([by["B"][k][key] for k in s], float)
         ma, mb, d = E.mean_ci(xa), E.mean_ci(xb), E.diff_ci(xb, xa)
-        res = "yes" if abs(d["diff"]) > d["hw"] else "no"
+        res = "yes" if E.resolved(d["diff"], d["hw"], ma["hw"]) else "no"
         print(f"{key:20s} {ma['mean']:11.4g} +- {ma['hw']:8.2g} {mb['mean']:11.4g} +- "
               f"{mb['hw']:8.2g} {d['diff']:+11.3g} +- {d['hw']:6.2g} {d['paired_hw']:9.2g}  {res}")
     steps = [k for k in s if by["A"][k].get("n_steps") != by["B"][k].get("n_steps")]

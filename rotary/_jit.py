@@ -16,7 +16,8 @@ numba.config.THREADING_LAYER = "omp"
 
 #: the kernels' cache folder, by the digest of the sources they are built from (rpud/jitcache.py:
 #: numba's own cache keeps a kernel whose helper or constants in another file changed)
-CACHE_FOLDER = cache_folder("rotary", [Path(__file__).resolve(), Path(__file__).resolve().parent / "_kernels.py"])
+_HERE = Path(__file__).resolve()
+CACHE_FOLDER = cache_folder("rotary", [_HERE, _HERE.parent / "_kernels.py"])
 
 
 def njit(**options):
