@@ -20,6 +20,11 @@ the relative velocity of the centres, v_n = v_r . e_n (< 0 approaching).
 `cdt` (rolling; constant directional torque, Zhou et al. 1999):
     M = mu_r |F_n| R* w_t/|w_t|; torque on i: -M, on j: +M   (no history)
 
+The pieces and `sphere_contact` are inlined at the numba IR level (`njit_inline`): as plain
+`njit` functions LLVM kept `sphere_contact` a real call at its four call sites (24 scalar
+arguments, the 9-tuple returned through memory, the history array passed on); inlined, the
+box_settle dense phase ran 1.17x as fast on one thread (docs/performance.md, session 9).
+
 History per contact: 6 float64 in the neighbour-list slot: shear s (3) and rolling spring M (3),
 both as seen from i; a slot whose spheres do not touch has zero history.
 """
@@ -38,7 +43,7 @@ N_HIST = 6
 SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
 
-@njit
+@njit_inline
 def hertz(delta, vn, r_eff, m_eff, e_star, g_star, beta):
     """Normal force F_n (positive = repulsive) and the tangential stiffness/damping (k_t, gamma_t)
     of the `hertz` model (module docstring)."""
@@ -52,7 +57,7 @@ def hertz(delta, vn, r_eff, m_eff, e_star, g_star, beta):
     return fn, kt, gammat
 
 
-@njit
+@njit_inline
 def history(hist, k, enx, eny, enz, vtx, vty, vtz, kt, gammat, mu, fn, dt):
     """Tangential force of the `history` model; updates the shear spring hist[k, 0:3]."""
     s0 = hist[k, 0] + vtx * dt
@@ -86,7 +91,7 @@ def history(hist, k, enx, eny, enz, vtx, vty, vtz, kt, gammat, mu, fn, dt):
     return ft0, ft1, ft2
 
 
-@njit
+@njit_inline
 def epsd2(hist, k, enx, eny, enz, wrx, wry, wrz, kt, r_eff, mur, fn, dt):
     """Rolling-resistance torque M of the `epsd2` model (torque on i is -M); updates
     hist[k, 3:6]."""
@@ -108,7 +113,7 @@ def epsd2(hist, k, enx, eny, enz, wrx, wry, wrz, kt, r_eff, mur, fn, dt):
     return m0, m1, m2
 
 
-@njit
+@njit_inline
 def cdt(enx, eny, enz, wrx, wry, wrz, r_eff, mur, fn):
     """Rolling-resistance torque M of the `cdt` model (torque on i is -M)."""
     wn = wrx * enx + wry * eny + wrz * enz
@@ -122,7 +127,7 @@ def cdt(enx, eny, enz, wrx, wry, wrz, r_eff, mur, fn):
     return f * tx, f * ty, f * tz
 
 
-@njit
+@njit_inline
 def sphere_contact(hist, k, enx, eny, enz, delta, vrx, vry, vrz, wsx, wsy, wsz,
                    wrx, wry, wrz, r_eff, m_eff, e_star, g_star, beta, mu, mur, rolling, dt):
     """One contact: hertz + history + rolling. Returns (F on i (3), e_n x F_t (3), M (3)):

@@ -88,12 +88,12 @@ def test_no_gravity_no_motion_chips_stay(bed0):
     assert np.all(out["K_re"] == 0.0)
 
 
-def _mean_lift(out):
+def _mean_lift(out, parked="parked", x="x"):
     """Mass-mean lift of the intact chips (crushed chips - fines, recorded 1 m below z_d by
-    the crushing rule - left out)."""
-    intact = ~(out["parked"] & (out["z_left"] < out["summary"]["z_d_m"] - 0.5))
+    the crushing rule - left out); clumps: parked="parked_chips", x="com"."""
+    intact = ~(out[parked] & (out["z_left"] < out["summary"]["z_d_m"] - 0.5))
     m = out["mass"][intact]
-    z = np.where(out["parked"], out["z_left"], out["x"][:, 2])[intact]
+    z = np.where(out[parked], out["z_left"], out[x][:, 2])[intact]
     return float(np.sum(m * (z - out["x0"][intact, 2])) / m.sum())
 
 
@@ -214,9 +214,7 @@ def test_clumps_drilling_sense_lifts():
     lift = []
     for rpm in (300.0, -300.0):
         out = T.run(P, sec, AUG, 1.63, chips.ToolMotion(0.0, 0.0, rpm))
-        m = out["mass"]
-        z = np.where(out["parked_chips"], out["z_left"], out["com"][:, 2])
-        lift.append(float(np.sum(m * (z - out["x0"][:, 2])) / m.sum()))
+        lift.append(_mean_lift(out, parked="parked_chips", x="com"))
     assert lift[0] > 0.2e-3                     # about a quarter of the ideal 2 mm
     assert lift[0] > lift[1] + 0.2e-3
 
