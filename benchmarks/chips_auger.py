@@ -1,4 +1,5 @@
-"""Speed of the analytic auger: ns per auger_contacts / auger_distance call (one thread).
+"""Speed of the analytic auger: ns per auger_contacts / auger_distance call (one thread), and
+the wall-force kernel `auger_forces` on 600 candidates (us per call, every candidate tested).
 
 Sphere centres are drawn uniformly in the flute annulus between the shaft and the borehole wall
 of the reference tool (R_s < r < 1.65 mm, z_b - 0.3 mm < z < z_b + L_f + 0.3 mm), those inside
@@ -15,7 +16,10 @@ import numpy as np
 import numba
 
 from chips import auger as A
+from chips import tool as T
 from chips.kernels import auger as KA
+from chips.kernels import auger_walls as ka
+from chips.kernels.contact import N_HIST
 
 # the timing loops are compiled here without the disk cache: numba's cache does not notice a
 # change in chips/auger.py when the caller's own file is unchanged (stale machine code)
@@ -94,6 +98,33 @@ def main(n=200_000):
     cpu, wall = timeit(_distance_loop, P, g)
     print(f"auger_distance  {'flute annulus (all)':22s}: {1e9 * cpu / len(P):7.1f} ns/call CPU "
           f"({1e9 * wall / len(P):7.1f} wall)")
+    forces_kernel(geom, g)
+
+
+def forces_kernel(geom, g, n=600, calls=300):
+    """`auger_forces` on n candidates drawn as above (random velocities and spins, chip-like
+    mass, one material pair), every candidate tested (fresh skip rows each call): best of 9."""
+    P, rad, d = points(geom, n, seed=3)
+    n = len(P)
+    rng = np.random.default_rng(5)
+    v, w = rng.normal(0.0, 0.01, (n, 3)), rng.normal(0.0, 10.0, (n, 3))
+    m = 2700.0 * 4.0 / 3.0 * np.pi * rad ** 3
+    mat = np.zeros(n, dtype=np.int64)
+    ptab = np.zeros((2, 2, 5))
+    ptab[..., 0], ptab[..., 1], ptab[..., 2], ptab[..., 3], ptab[..., 4] = (
+        5e7 / (2 * (1 - 0.09)), 1e7, 0.2, 0.5, 0.1)
+    cand = np.arange(n, dtype=np.int64)
+    ahist = np.zeros((n * ka.N_COMP, N_HIST))
+    scratch = np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
+    f, t = np.zeros((n, 3)), np.zeros((n, 3))
+
+    def calls_of():
+        for _ in range(calls):
+            ka.auger_forces(P, v, w, rad, m, mat, cand, ahist, scratch, T.new_skip(n), g, 0.3,
+                            0.0, 12.0, 12.0, 0.01, 1, ptab, 1, 1e-6, f, t)
+    cpu, wall = timeit(calls_of, repeat=9)
+    print(f"auger_forces    {n} candidates ({int((d < rad).sum())} touching): "
+          f"{1e6 * cpu / calls:7.1f} us/call CPU ({1e6 * wall / calls:7.1f} wall)")
 
 
 if __name__ == "__main__":
