@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .kernels.integrate import hold_at_rest
+
 
 class Sink:
     """Holds parked spheres at rest (`parked` by input id)."""
@@ -21,8 +23,7 @@ class Sink:
 
     def add_forces(self, sim):
         if self.idx.size:
-            sim.f[self.idx] = -sim.m[self.idx, None] * sim.gravity[None, :]
-            sim.t[self.idx] = 0.0
+            hold_at_rest(self.idx, sim.m, sim.gravity, sim.f, sim.t)
 
     def memory_bytes(self):
         return self.parked.nbytes + self.idx.nbytes

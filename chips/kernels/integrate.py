@@ -139,3 +139,18 @@ def max_displacement2(x, x0):
         if d > best:
             best = d
     return best
+
+
+@njit
+def hold_at_rest(idx, m, g, f, t):
+    """f_i = -m_i g, t_i = 0 for the spheres idx: the force that cancels gravity in the kicks
+    above, so a sphere at rest stays at rest (`chips.sink.Sink`; compiled: as numpy fancy
+    indexing it cost 7-14 us a step, 30-200 parked spheres, docs/performance.md)."""
+    for k in range(idx.shape[0]):
+        i = idx[k]
+        f[i, 0] = -m[i] * g[0]
+        f[i, 1] = -m[i] * g[1]
+        f[i, 2] = -m[i] * g[2]
+        t[i, 0] = 0.0
+        t[i, 1] = 0.0
+        t[i, 2] = 0.0

@@ -120,3 +120,33 @@ def test_harmonic_pair_energy_over_a_period(wdt):
     # after the whole number of steps nearest one discrete period, s is back near its start:
     # off by at most half a step in phase, |dE/E| <= lam sin^2(Omega dt / 2) <= lam (omega dt)^2
     assert abs(energies()[0] - e0) / e0 <= lam * (omega * dt) ** 2
+
+
+def test_sink_holds_its_spheres_at_rest_while_the_others_fall():
+    """chips.sink.Sink (kernel `hold_at_rest`) inside the engine: a parked sphere pressed on by
+    a free one stays where it was (f = -m g cancels gravity in both kicks up to the round-off of
+    (1/m)(-m g) + g, the contact force is replaced), the free spheres fall as in free flight
+    (x = x0 + g t^2 / 2)."""
+    from chips.engine import Simulation
+    from chips.materials import Interaction, Material, pair_table
+    from chips.sink import Sink
+    mat = Material(density=2500.0, youngs_modulus=5e7, poisson_ratio=0.3)
+    tab = pair_table([mat], {(0, 0): Interaction(restitution=0.5, friction=0.5)})
+    r = np.full(3, 0.5e-3)
+    # sphere 1 rests on (overlaps) the parked sphere 0; sphere 2 is far away
+    x0 = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.996e-3], [5e-3, 0.0, 0.0]])
+    sink = Sink(3)
+    sink.parked[0] = True
+    g = np.array([0.0, 0.0, -1.63])
+    sim = Simulation(x0, r, np.zeros(3, int), [mat], tab, gravity=g, dt=1e-7, skin=0.1e-3,
+                     sinks=[sink], domain=(np.full(3, -1e-2), np.full(3, 1e-2)))
+    steps = 2000
+    sim.run(steps)
+    order = np.argsort(sim.ids)
+    x, v = sim.x[order], sim.v[order]
+    t = steps * sim.dt
+    fall = 0.5 * 1.63 * t * t                                  # 3.3e-8 m
+    assert np.all(np.abs(x[0] - x0[0]) < 1e-12 * fall)         # round-off only (~4e-24 m)
+    assert np.all(np.abs(v[0]) < 1e-12 * 1.63 * t)
+    np.testing.assert_allclose(x[2], x0[2] + 0.5 * g * t * t, rtol=0, atol=1e-15)
+    assert x[1, 2] > x0[1, 2]            # the overlap pushed the free sphere up, not the parked one
