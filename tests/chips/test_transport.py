@@ -209,12 +209,16 @@ def test_clump_charge_packed_and_conserved():
 
 
 def test_clumps_drilling_sense_lifts():
+    """The mean over three packings (12 clumps each): one packing's forward lift ranged 0.31-1.14
+    mm over seeds 7-10 (main a1dee8c; reverse -0.03 to -0.20 mm), so a single seed sat near the
+    bound and a last-bit change could flip it."""
     sec = T.Transport(**{**SEC.__dict__, "fidelity": "clumps", "psd": "mono",
                          "d_min": 0.7e-3, "d_max": 0.7e-3, "t_end": 0.12})
     lift = []
     for rpm in (300.0, -300.0):
-        out = T.run(P, sec, AUG, 1.63, chips.ToolMotion(0.0, 0.0, rpm))
-        lift.append(_mean_lift(out, parked="parked_chips", x="com"))
+        lift.append(np.mean([_mean_lift(T.run(chips.Params(threads=1, seed=seed), sec, AUG, 1.63,
+                                              chips.ToolMotion(0.0, 0.0, rpm)),
+                                        parked="parked_chips", x="com") for seed in (7, 8, 9)]))
     assert lift[0] > 0.2e-3                     # about a quarter of the ideal 2 mm
     assert lift[0] > lift[1] + 0.2e-3
 
