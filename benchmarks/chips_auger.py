@@ -102,17 +102,19 @@ def main(n=200_000):
 
 
 def forces_kernel(geom, g, n=600, calls=300):
-    """`auger_forces` on n candidates drawn as above (random velocities and spins, chip-like
-    mass, one material pair), every candidate tested (fresh skip rows each call): best of 9."""
+    """`auger_forces` on n candidates drawn as above (random velocities and spins), chips and
+    auger of the default chips config's materials (chip 0, steel 1), every candidate tested
+    (fresh skip rows each call): best of 9."""
+    from chips import Params
+    from chips.materials import pair_table
+    p = Params()
+    ptab = pair_table([p.chip, p.steel], {(0, 0): p.chip_chip, (0, 1): p.chip_steel})
     P, rad, d = points(geom, n, seed=3)
     n = len(P)
     rng = np.random.default_rng(5)
     v, w = rng.normal(0.0, 0.01, (n, 3)), rng.normal(0.0, 10.0, (n, 3))
-    m = 2700.0 * 4.0 / 3.0 * np.pi * rad ** 3
+    m = p.chip.density * 4.0 / 3.0 * np.pi * rad ** 3
     mat = np.zeros(n, dtype=np.int64)
-    ptab = np.zeros((2, 2, 5))
-    ptab[..., 0], ptab[..., 1], ptab[..., 2], ptab[..., 3], ptab[..., 4] = (
-        5e7 / (2 * (1 - 0.09)), 1e7, 0.2, 0.5, 0.1)
     cand = np.arange(n, dtype=np.int64)
     ahist = np.zeros((n * ka.N_COMP, N_HIST))
     scratch = np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS))
