@@ -307,7 +307,12 @@ def test_taguchi_l27_run20_completes_and_the_strength_rule_stops_wedge_releases(
     assert any("released" in w and "m/s" in w for w in off["warnings"])
     on = run(seed, "strength")
     assert on["crushed_by_cause"]["pinch"]["chips"] >= 1
-    assert on["v_max_m_s"] < 0.25 * off["v_max_m_s"]
+    # no release with the rule: the fastest chip stays below the warning's 10 x the scene's
+    # speed (a ratio to the release itself, once 0.25, depends on how violent the first
+    # release of these last bits is: 65 x on the machine it was found on, 12 x with the
+    # inlined contact law of a1dee8c at seed 5, where the rule's run peaks at 7.8 x)
+    assert not any("released" in w for w in on["warnings"])
+    assert on["v_max_m_s"] < min(off["v_max_m_s"], 10 * on["scene_speed_m_s"])
     assert on["max_overlap_ratio"] < 0.1
 
 
