@@ -349,8 +349,11 @@ class Simulation:
     def run(self, nsteps: int, *, observers=(), progress=None, label=""):
         """Advance `nsteps` steps; call each observer(sim) every its `interval` steps
         (watchdog, time series, frames, checkpoints: phase 9). Between those steps the second
-        half of the integration is fused with the next first half. Returns the wall time (s)."""
+        half of the integration is fused with the next first half. An observer may end the run
+        early by setting `stop_requested` (the transport scene's rest exit); the state is then
+        synchronised, as at every observer step. Returns the wall time (s)."""
         wd = self.watchdog
+        self.stop_requested = False
         every = [(o, max(1, int(o.interval))) for o in observers if o.interval > 0]
         ivs = [wd.interval] + [iv for _, iv in every]
         t0 = time.perf_counter()
@@ -367,6 +370,8 @@ class Simulation:
             for o, iv in every:
                 if k % iv == 0:
                     o(self)
+            if self.stop_requested:
+                break
             if progress is not None:
                 now = time.perf_counter()
                 if now - t_last > 0.1 or s == nsteps - 1:
@@ -378,6 +383,7 @@ class Simulation:
         return time.perf_counter() - t0
 
     last_run_cpu_s = 0.0
+    stop_requested = False
 
     # ------------------------------------------------------------------ diagnostics
     def kinetic_energy(self) -> tuple[float, float]:

@@ -62,6 +62,13 @@ class ToolMotion:
     def phi(self, t: float) -> float:
         return self.omega_rad_s * t
 
+    @property
+    def is_static(self) -> bool:
+        """The tool neither turns nor moves axially (0 r/min and a zero-amplitude or
+        zero-frequency sinusoid, no sampled history): every wall of the scene is at rest."""
+        return (self.t_s is None and self.speed_rpm == 0.0
+                and (self.amplitude_m == 0.0 or self.frequency_hz == 0.0))
+
 
 class WorldMotion:
     """The tool motion in the world (module docstring): Omega = sense x the motion's speed

@@ -294,6 +294,15 @@ class Transport(ChipSizes):
                                  "crushed_mass_kg); 0 = off (the summary still reports the deepest "
                                  "contact and warns above 0.25; docs/chips_checkpoint.md, Watchdog "
                                  "case)", ge=0.0, le=2.0)
+    rest_tolerance: float = param(1e-3, "1", "rest exit: with a static tool (0 r/min, no axial "
+                                  "motion) the run stops integrating once every chip has stayed "
+                                  "slower than rest_tolerance x (d_min / 2) / t_end (|v| + |w| r) "
+                                  "for rest_hold, and holds that state to t_end (at that speed no "
+                                  "chip would move by this fraction of the smallest radius by "
+                                  "t_end; docs/chips_transport.md, Rest exit); 0 = integrate to "
+                                  "t_end", ge=0.0, le=1.0)
+    rest_hold: float = param(0.05, "s", "rest exit: how long every chip must stay below the rest "
+                             "speed before the run stops integrating", gt=0.0, le=100.0)
     n_summary: int = param(200, "1", "largest number of K_re(t) samples in the summary "
                            "(decimated; the CSV keeps all)", ge=2, le=100000)
     auger_surface: str = field(default="analytic", metadata={

@@ -157,7 +157,10 @@ class PipelineRunner:
                 **({"crushed_by_cause": s["crushed_by_cause"]} if "crushed_by_cause" in s
                    else {}),
                 **({"resumed_at_steps": list(s["resumed_at_steps"])}
-                   if s.get("resumed_at_steps") else {})}
+                   if s.get("resumed_at_steps") else {}),
+                # a static tool's bed held at rest from this time (chips transport rest exit)
+                **({"rest_exit_t_s": float(s["rest_exit_t_s"])}
+                   if s.get("rest_exit_t_s") is not None else {})}
 
     def _resumable(self, folder: Path, case_id: str, case: Case) -> Path | None:
         """The chips checkpoint an interrupted run of this case left in ``folder/chips/``, moved

@@ -207,6 +207,6 @@ class Clumps(Spheres):
         s.update(clump_shape=sec.clump_shape, clump_spacing=sec.clump_spacing,
                  clump_naive_mass_error=float(run.bed["naive_mass_error"]),
                  d_min_m=float(d_eq.min()), d_max_m=float(d_eq.max()),
-                 chip_steps_per_s=float(run.mass.size * run.nsteps / run.run_wall)
+                 chip_steps_per_s=float(run.mass.size * run.steps_integrated / run.run_wall)
                  if run.run_wall > 0 else 0.0)
         return s

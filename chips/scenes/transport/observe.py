@@ -90,13 +90,15 @@ class Sampler:
         c[1] += kg
         self.park(sim, bodies)
 
-    def __call__(self, sim):
+    def __call__(self, sim, load=None):
+        """One sample; `load` = (M_z, F_z) instead of the tool's mean since the last sample
+        (the rest exit's held samples repeat the last measured load)."""
         x = self.check_exits(sim)
         parked = self.fid.parked(sim)
         z = np.where(parked, np.nan, x[:, 2])
         self.t.append(sim.time)
         self.kre.append(self.ledger.k_re(z))
-        mz, fz = self.aug.take_mean()
+        mz, fz = self.aug.take_mean() if load is None else load
         self.mz.append(mz)
         self.fz.append(fz)
         self.traj.append(np.where(parked[self.tracked, None], np.nan, x[self.tracked]))
@@ -215,3 +217,49 @@ def deepest_overlap(x, r, rowptr, nbr, live, r_hole) -> tuple[float, int, str]:
     if k < 0 or q[k] <= 0.0:
         return 0.0, -1, ""
     return float(q[k]), k, ("chip", "bottom", "wall")[int(what[k])]
+
+
+def rest_speed(tolerance: float, d_min: float, t_end: float) -> float:
+    """The rest exit's speed (m/s): a chip this slow moves `tolerance` of the smallest chip
+    radius d_min / 2 in the whole run t_end (docs/chips_transport.md, Rest exit)."""
+    return tolerance * 0.5 * d_min / t_end
+
+
+class RestDetector:
+    """Observer of a run whose tool is static (`ToolMotion.is_static`: every wall at rest): at
+    every watchdog check the fastest live chip sphere's |v| + |w| r is compared with `v_rest`
+    (`rest_speed`); once it has stayed below at every check for `hold` s of simulated time, the
+    engine is asked to stop (`stop_requested`) and `exit_step` is set - the run then holds that
+    state to t_end (`Run.hold_to_end`). The premise: a dissipative bed whose every chip is this
+    slow, with no wall moving, is at rest in static equilibrium and stays there; a bed creeping
+    towards a collapse would cross v_rest within the hold (docs/chips_transport.md, Rest exit).
+    `since` (the simulated time of the first check of the current run below v_rest, None while
+    above), `exit_step` and `exit_t` are its checkpointed state."""
+
+    def __init__(self, interval, live, v_rest, hold, state=None):
+        self.interval = interval
+        self.live = live
+        self.v_rest = float(v_rest)
+        self.hold = float(hold)
+        st = state or {}
+        self.since = st.get("since")
+        self.exit_step = st.get("exit_step")
+        self.exit_t = st.get("exit_t")
+
+    def __call__(self, sim):
+        live = self.live(sim)
+        s = 0.0
+        if np.any(live):
+            s = float(np.max(np.where(live, np.sqrt(np.sum(sim.v ** 2, axis=1))
+                                      + np.sqrt(np.sum(sim.w ** 2, axis=1)) * sim.r, 0.0)))
+        if s >= self.v_rest:
+            self.since = None
+            return
+        if self.since is None:
+            self.since = float(sim.time)
+        elif sim.time - self.since >= self.hold:
+            self.exit_step, self.exit_t = int(sim.step_count), float(sim.time)
+            sim.stop_requested = True
+
+    def state(self) -> dict:
+        return {"since": self.since, "exit_step": self.exit_step, "exit_t": self.exit_t}

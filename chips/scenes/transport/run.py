@@ -23,7 +23,7 @@ from .bonded import Bonded
 from .clumps import Clumps
 from .export import Frames, restore_frames
 from .fidelity import Spheres
-from .observe import Sampler, SpeedMonitor, fastest
+from .observe import RestDetector, Sampler, SpeedMonitor, fastest, rest_speed
 from .world import build_world, scene_speed, watchdog_energy_scale
 
 FIDELITY = {"spheres": Spheres, "bonded": Bonded, "clumps": Clumps}
@@ -45,7 +45,7 @@ class Run:
     def __init__(self, *, params, sec, auger, gravity, motion, world, wmotion, fid, sim, aug,
                  dt, lim, warnings, bed, x0, mass, n_chips, chip_of, nsteps, interval, tracked,
                  output_dir=None, stage_meta=None, run_wall=0.0, setup_wall=0.0,
-                 resumed_at=(), speed_rec=None):
+                 resumed_at=(), speed_rec=None, rest_state=None):
         self.params, self.sec, self.auger, self.gravity = params, sec, auger, float(gravity)
         self.motion, self.world, self.wmotion, self.fid = motion, world, wmotion, fid
         self.sim, self.aug, self.dt, self.lim = sim, aug, dt, lim
@@ -65,6 +65,11 @@ class Run:
                                   speed_rec, self.crush, sec.crush_overlap,
                                   z_wall=(float(world.cylinders[0, 4]),
                                           float(world.cylinders[0, 5])))
+        self.rest = None
+        if motion.is_static and sec.rest_tolerance > 0:
+            self.rest = RestDetector(params.watchdog_interval, fid.live_spheres,
+                                     rest_speed(sec.rest_tolerance, sec.d_min, sec.t_end),
+                                     sec.rest_hold, rest_state)
         self.rule = None
         if params.crushing.rule == "strength":
             self.rule = CR.CrushRule(
@@ -77,6 +82,8 @@ class Run:
     # -- running
     def observers(self):
         obs = [self.sampler, self.speed]
+        if self.rest is not None:
+            obs.append(self.rest)
         if self.rule is not None:
             obs.insert(0, self.rule)
         if self.frames is not None:
@@ -110,14 +117,54 @@ class Run:
                          f"{label}: {msg}")
 
         self.session_t0 = time.perf_counter()
-        try:
-            wall = sim.run(todo, observers=self.observers(),
-                           progress=prog if progress else None, label="transport")
-        except BlowUpError as exc:
-            raise blow_up_context(exc, sim, self.world, self.aug,
-                                  self.fid.live_spheres(sim)) from exc
-        self.run_wall += wall
+        if not self.held:        # (a checkpoint written at the rest exit's own step is held)
+            try:
+                wall = sim.run(todo, observers=self.observers(),
+                               progress=prog if progress else None, label="transport")
+            except BlowUpError as exc:
+                raise blow_up_context(exc, sim, self.world, self.aug,
+                                      self.fid.live_spheres(sim)) from exc
+            self.run_wall += wall
         self.session_t0 = None
+        if self.held and sim.step_count < self.nsteps:
+            self.hold_to_end()
+            if progress is not None:
+                progress(1.0, f"{label}: at rest from t = {self.rest.exit_t:.4g} s, held to "
+                         f"t_end = {sim.time:.4g} s")
+
+    @property
+    def held(self) -> bool:
+        """The rest exit fired: the run stopped integrating before t_end."""
+        return self.rest is not None and self.rest.exit_step is not None
+
+    @property
+    def steps_integrated(self) -> int:
+        return int(self.rest.exit_step) if self.held else self.nsteps
+
+    def hold_to_end(self):
+        """The rest exit (`RestDetector`): the resting state held from its step to nsteps -
+        the clock advanced step by step as the engine does (same float sum, so the sample times
+        equal an integrated run's), one sample at every sample step and at the last (K_re,
+        trajectories, chips in the domain from the unchanged state; the tool load of the first
+        held sample is the mean of the steps since the last sample, later ones repeat it), a
+        frame at every frame step."""
+        sim, smp, fr = self.sim, self.sampler, self.frames
+        k0, t, dt = int(sim.step_count), float(sim.time), sim.dt
+        acc = getattr(self.aug, "acc", None)
+        load = None if acc is not None and acc[2] > 0 else (smp.mz[-1], smp.fz[-1])
+        for k in range(k0 + 1, self.nsteps + 1):
+            t += dt
+            on_sample = k % self.interval == 0 or k == self.nsteps
+            on_frame = fr is not None and k % fr.interval == 0
+            if not (on_sample or on_frame):
+                continue
+            sim.time, sim.step_count = t, k
+            if on_sample:
+                smp(sim, load=load)
+                load = (smp.mz[-1], smp.fz[-1])
+            if on_frame:
+                fr(sim)
+        sim.time, sim.step_count = t, self.nsteps
 
     # -- checkpoint
     def checkpoint_path(self):
@@ -142,7 +189,8 @@ class Run:
                 "frame_interval": fr.interval if fr is not None else 0,
                 "frames_dir": str(fr.folder) if fr is not None else "",
                 "run_wall_s": run_wall, "setup_wall_s": self.setup_wall,
-                "resumed_at": self.resumed_at, "stage": self.stage_meta}
+                "resumed_at": self.resumed_at, "stage": self.stage_meta,
+                "rest": self.rest.state() if self.rest is not None else None}
         arrays = {"tracked": self.tracked, "x0": self.x0, "mass": self.mass}
         if m.t_s is not None:
             arrays.update(motion_t_s=np.asarray(m.t_s, float), motion_z_m=np.asarray(m.z_m, float))
@@ -189,7 +237,7 @@ class Run:
                   stage_meta=meta.get("stage", {}), run_wall=float(meta["run_wall_s"]),
                   setup_wall=float(meta["setup_wall_s"]),
                   resumed_at=list(meta.get("resumed_at", [])) + [int(meta["step"])],
-                  speed_rec=meta["speed"])
+                  speed_rec=meta["speed"], rest_state=meta.get("rest"))
         run.sampler.restore(arr, meta["sampler"])
         if run.rule is not None:
             run.rule.restore(arr)
@@ -201,7 +249,7 @@ class Run:
         sim, sampler, ledger, fid = self.sim, self.sampler, self.ledger, self.fid
         params, sec, world, bed = self.params, self.sec, self.world, self.bed
         nsteps, n = self.nsteps, sim.n
-        if nsteps % self.interval:
+        if nsteps % self.interval and not self.held:
             sampler(sim)
         parked = fid.parked(sim)
         bal = ledger.mass_balance(~parked)
@@ -232,8 +280,11 @@ class Run:
             **self.crush_summary(float(kre[-1])),
             "dt_s": dt, "rayleigh_dt_s": lim["rayleigh_dt_s"], "hertz_dt_s": lim["hertz_dt_s"],
             "limit_dt_s": lim["limit_dt_s"], "steps": int(nsteps),
+            "steps_integrated": self.steps_integrated,
+            "rest_exit_t_s": self.rest.exit_t if self.held else None,
             "packing_steps": bed["settle_steps"], "packing_time_s": bed["settle_time_s"],
-            "particle_steps_per_s": float(n * nsteps / run_wall) if run_wall > 0 else 0.0,
+            "particle_steps_per_s": float(n * self.steps_integrated / run_wall)
+            if run_wall > 0 else 0.0,
             "mean_torque_nm": float(np.mean(load[1:])) if load.size > 1 else 0.0,
             "mean_axial_force_n": float(np.mean(-fz[1:])) if fz.size > 1 else 0.0,
             "omega_rad_s": om, "lifting_sense": int(world.geom.lifting_sense),
