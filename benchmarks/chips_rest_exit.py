@@ -25,18 +25,13 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
 
-
-def seeds_arg(text: str) -> list[int]:
-    if "-" in text:
-        a, b = text.split("-")
-        return list(range(int(a), int(b) + 1))
-    return [int(s) for s in text.split(",")]
+from chips_ensemble_ab import seeds_of  # noqa: E402  (benchmarks/ is the script's folder)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--preset", default="fast", choices=("fast", "paper"))
-    ap.add_argument("--seeds", type=seeds_arg, default=[1])
+    ap.add_argument("--seeds", type=seeds_of, default=[1])
     ap.add_argument("--set", action="append", default=[], help="extra key=value (rpud --set)")
     ap.add_argument("--json", help="write the rows to this JSON file")
     a = ap.parse_args(argv)

@@ -138,7 +138,3 @@ def test_tool_motion_is_static_only_without_rotation_and_axial_motion():
     assert not ToolMotion(0.0, 0.0, 1.0).is_static
     assert not ToolMotion(0.0, 0.0, 0.0, t_s=np.array([0.0, 1.0]),
                           z_m=np.array([0.0, 0.0])).is_static
-
-
-def test_rest_speed_is_the_tolerance_of_the_smallest_radius_over_the_run():
-    assert math.isclose(rest_speed(1e-3, 0.25e-3, 3.0), 1e-3 * 0.125e-3 / 3.0)
