@@ -43,9 +43,11 @@ njit_inline = jit(CACHE_FOLDER, inline="always", **_OPTS)
 pjit = jit(CACHE_FOLDER, parallel=True, **_OPTS)
 #: parallel kernel whose floating-point results must not depend on how the code is split
 #: (fastmath without reassociation; fused multiply-add contraction is still allowed)
-pjit_strict = jit(CACHE_FOLDER, parallel=True, **{**_OPTS, "fastmath": {"nnan", "ninf", "nsz",
-                                                                        "arcp", "contract",
-                                                                        "afn"}})
+STRICT_FASTMATH = {"nnan", "ninf", "nsz", "arcp", "contract", "afn"}
+pjit_strict = jit(CACHE_FOLDER, parallel=True, **{**_OPTS, "fastmath": STRICT_FASTMATH})
+#: serial kernel with pjit_strict's floating-point flags (called once per block from a parallel
+#: kernel whose own flags allow reassociation: `kernels.forces.step_forces`)
+njit_strict = jit(CACHE_FOLDER, **{**_OPTS, "fastmath": STRICT_FASTMATH})
 prange = numba.prange
 
 JIT_DISABLED = bool(numba.config.DISABLE_JIT)
@@ -58,6 +60,11 @@ def set_threads(n: int) -> int:
     n = min(n, numba.config.NUMBA_NUM_THREADS)
     numba.set_num_threads(n)
     return n
+
+
+def num_threads() -> int:
+    """The numba thread count in use now (set_threads is process-wide)."""
+    return numba.get_num_threads()
 
 
 def threading_layer() -> str:

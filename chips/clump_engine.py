@@ -45,6 +45,9 @@ class ClumpSimulation(Simulation):
     the body (principal) frame, radius (ns,), material (ns,); other keywords as Simulation
     (without x, r, v, w)."""
 
+    #: the bodies are integrated here, not by the sphere kernels: no one-region step
+    _fuse_step = False
+
     def __init__(self, com, quat, body_mass, body_inertia, owner, offsets, radius, material,
                  materials, ptab, *, vel=None, lw=None, **kw):
         self.nb = int(np.asarray(com).shape[0])

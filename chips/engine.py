@@ -22,11 +22,18 @@ Python orchestrates; the numba kernels under `chips.kernels` do the work on plai
 The pair list is a half list (each pair once, Newton's third law) on any thread count: threads
 own slabs of rows and write partners outside their slab to ghost buffers (`kernels.forces`).
 `full_list=True` selects the full list (each pair in both rows; kept as a measured alternative).
+On two or more threads a step whose first half is fused with the pending second half runs
+phases 1, 3 and 4 in one parallel region (`kernels.forces.step_forces`: kick-drift, a barrier
+inside the region, the force pass; the rebuild check of phase 2 between them, and a due rebuild
+leaves the forces to the ordinary phases): one region start and join per step instead of two
+(docs/performance.md, "one parallel region per step"). One thread keeps the two kernels.
 """
 from __future__ import annotations
 
 import math
+import os
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -37,6 +44,7 @@ from .kernels import contact as kc
 from .kernels import forces as kf
 from .kernels import integrate as ki
 from .kernels import neighbours as kn
+from .kernels import sync as ksync
 from .kernels import walls as kw
 
 
@@ -131,6 +139,7 @@ class Simulation:
         self._rolling_code = kc.ROLLING_CODES[rolling]
         self.threads = _jit.set_threads(int(threads))
         self.half = not full_list
+        self._init_fused()
         self.domain = None if domain is None else (np.asarray(domain[0], float),
                                                    np.asarray(domain[1], float))
         self.overlap_tolerance = float(overlap_tolerance)
@@ -266,6 +275,58 @@ class Simulation:
         ng = int(self.goff[-1])
         self.gf = np.zeros((ng, 3))
         self.gt = np.zeros((ng, 3))
+        self._part = np.zeros(self.bounds.size - 1)
+
+    #: the one-region step (`kernels.forces.step_forces`) is used by this engine class; a
+    #: fidelity that integrates other bodies (`chips.clump_engine`) sets it False
+    _fuse_step = True
+    #: the in-region barrier's spin before it sleeps, and its sleep (s, ns) x max waits
+    FUSED_SPIN = 1000
+    FUSED_WAIT = (0, 100_000_000)
+    FUSED_MAX_WAITS = 50
+
+    def _init_fused(self):
+        """State of the one-region step (after threads and the list kind are known)."""
+        self._fused = self._fused_step_allowed()
+        self._sync = np.zeros(2, dtype=np.int32)
+        self._fused_ts = np.array(self.FUSED_WAIT, dtype=np.int64)
+        self._fused_out = np.zeros(2)
+
+    def _fused_step_allowed(self) -> bool:
+        """Whether steps with a pending second half run as one parallel region: threads >= 2,
+        the half list, a platform with the futex barrier (`kernels.sync`), the sphere
+        integrator, and not switched off with the environment variable RPUD_FUSED_STEP=0
+        (a diagnostic: the two-region step, docs/performance.md)."""
+        return (self.threads >= 2 and self.half and ksync.AVAILABLE and self._fuse_step
+                and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
+
+    def _first_half_and_forces(self) -> bool:
+        """Phases 1 (fused with the pending second half) and 3 + 4 in one parallel region
+        (`kernels.forces.step_forces`). Returns False if the forces are still to be computed:
+        a rebuild is due (the drift is done either way), or fewer threads run than there are
+        blocks (nothing was done: the ordinary phases follow), or the barrier failed (then the
+        one-region step is switched off for this simulation, with a warning)."""
+        if _jit.num_threads() < self.bounds.size - 1:
+            self._integrate_first(True)
+            return False
+        g = self.gravity
+        out = self._fused_out
+        kf.step_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
+                       self.hist, self.touch, self.planes, self.cylinders, self.wrowptr,
+                       self.wnbr, self.whist, self.ptab, self._rolling_code, self.dt,
+                       self.bounds, self.goff, self.gf, self.gt, self.f, self.t, self.inv_m,
+                       self.inv_i, g[0], g[1], g[2], self.x0, 0.25 * self.skin * self.skin,
+                       self._sync, self._part, self._fused_ts, self.FUSED_SPIN,
+                       self.FUSED_MAX_WAITS, out)
+        self._disp[0] = out[0]
+        if ksync.failed(self._sync):
+            self._fused = False
+            warnings.warn("chips engine: the in-region barrier of the one-region step timed "
+                          f"out at step {self.step_count} (threads {self.threads}, "
+                          f"{self.bounds.size - 1} blocks); the run goes on with two parallel "
+                          "regions per step (results unchanged in kind; docs/performance.md)",
+                          RuntimeWarning, stacklevel=3)
+        return out[1] == 1.0
 
     # ------------------------------------------------------------------ step
     def step(self):
@@ -276,11 +337,16 @@ class Simulation:
         """One step, phases 1-8 of the module docstring. `fused_first`: the previous step's
         second half is still pending and is fused with this step's first half; `sync`: finish
         with the second half (velocities at the step end), else leave it pending."""
-        self._integrate_first(fused_first)                              # 1 integrate
-        if self._displacement2() > 0.25 * self.skin * self.skin:        # 2 neighbours
-            self.rebuild()
-        self.time += self.dt
-        self._pair_and_wall_forces()                                    # 3 pairs + 4 walls
+        fused = fused_first and self._fused
+        if fused and self._first_half_and_forces():
+            self.time += self.dt                                        # 1, 3, 4 in one region
+        else:
+            if not fused:
+                self._integrate_first(fused_first)                      # 1 integrate
+            if self._displacement2() > 0.25 * self.skin * self.skin:    # 2 neighbours
+                self.rebuild()
+            self.time += self.dt
+            self._pair_and_wall_forces()                                # 3 pairs + 4 walls
         self._tool_forces()                                             # 5 tool
         self._bond_forces()                                             # 6 bonds
         self._sink_forces()                                             # 7 sinks
@@ -464,6 +530,7 @@ class Simulation:
         self.threads = _jit.set_threads(stored_threads if threads is None else int(threads))
         self._list_half = bool(st["half"])
         self.half = self._list_half
+        self._init_fused()
         self.rebuilds = int(st["rebuilds"])
         kl = float(st["ke_last"])
         self._ke_last = None if math.isnan(kl) else kl

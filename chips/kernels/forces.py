@@ -6,13 +6,19 @@ buffer otherwise; after the pass the ghost buffers are summed into f, t in a fix
 pair is computed once (Newton's third law) on any thread count, and the result is deterministic
 for a given thread count (static blocks, fixed summation order). Blocks split the neighbour
 slots evenly (`plan_blocks`).
+
+`step_forces` runs a step's integration first half and this pass in one parallel region
+(threads >= 2; `sync.barrier` between the drift and the forces), so a step pays one region
+start and join instead of two (docs/performance.md, "one parallel region per step").
 """
 from __future__ import annotations
 
 import numpy as np
 
-from .._jit import pjit, prange
+from .._jit import njit_inline, pjit, prange
 from .contact import add_row, add_to_i, pair_contact
+from .integrate import kick_kick_drift_rows
+from .sync import POISON, barrier
 from .walls import wall_row
 
 
@@ -36,67 +42,122 @@ def plan_blocks(rowptr: np.ndarray, nbr: np.ndarray, nblocks: int):
     return bounds, goff
 
 
-@pjit
-def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
-    """Overwrite f, t with all pair and static-wall contact forces and torques.
-    touch[k] = 1 marks a slot whose history may be non-zero: open slots with touch 0 skip the
-    history entirely (most listed pairs do not touch; this saves a cache line per slot)."""
-    nb = bounds.shape[0] - 1
-    for c in prange(nb):
-        lo = bounds[c]
-        hi = bounds[c + 1]
-        g0 = goff[c]
-        for i in range(lo, hi):
-            for d in range(3):
-                f[i, d] = 0.0
-                t[i, d] = 0.0
-        for q in range(goff[c], goff[c + 1]):
-            for d in range(3):
-                gf[q, d] = 0.0
-                gt[q, d] = 0.0
-        for i in range(lo, hi):
-            ri = r[i]
-            fx = fy = fz = tx = ty = tz = 0.0
-            for k in range(rowptr[i], rowptr[i + 1]):
-                j = nbr[k]
-                on, F0, F1, F2, c0, c1, c2, M0, M1, M2 = pair_contact(
-                    i, j, k, x, v, w, r, m, mat, hist, ptab, rolling, dt)
-                if not on:
-                    if touch[k]:
-                        for q in range(hist.shape[1]):
-                            hist[k, q] = 0.0
-                        touch[k] = 0
-                    continue
-                touch[k] = 1
-                fx, fy, fz, tx, ty, tz = add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2,
-                                                  c0, c1, c2, M0, M1, M2)
-                rj = r[j]
-                if j < hi:
-                    f[j, 0] -= F0
-                    f[j, 1] -= F1
-                    f[j, 2] -= F2
-                    t[j, 0] += M0 - rj * c0
-                    t[j, 1] += M1 - rj * c1
-                    t[j, 2] += M2 - rj * c2
-                else:
-                    q = g0 + j - hi
-                    gf[q, 0] -= F0
-                    gf[q, 1] -= F1
-                    gf[q, 2] -= F2
-                    gt[q, 0] += M0 - rj * c0
-                    gt[q, 1] += M1 - rj * c1
-                    gt[q, 2] += M2 - rj * c2
+@njit_inline
+def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
+    """Block c of the force pass: overwrite f, t of its rows and its ghost rows with the pair
+    and static-wall forces of its rows (module docstring)."""
+    lo = bounds[c]
+    hi = bounds[c + 1]
+    g0 = goff[c]
+    for i in range(lo, hi):
+        for d in range(3):
+            f[i, d] = 0.0
+            t[i, d] = 0.0
+    for q in range(goff[c], goff[c + 1]):
+        for d in range(3):
+            gf[q, d] = 0.0
+            gt[q, d] = 0.0
+    for i in range(lo, hi):
+        ri = r[i]
+        fx = fy = fz = tx = ty = tz = 0.0
+        for k in range(rowptr[i], rowptr[i + 1]):
+            j = nbr[k]
+            on, F0, F1, F2, c0, c1, c2, M0, M1, M2 = pair_contact(
+                i, j, k, x, v, w, r, m, mat, hist, ptab, rolling, dt)
+            if not on:
+                if touch[k]:
+                    for q in range(hist.shape[1]):
+                        hist[k, q] = 0.0
+                    touch[k] = 0
+                continue
+            touch[k] = 1
+            fx, fy, fz, tx, ty, tz = add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2,
+                                              c0, c1, c2, M0, M1, M2)
+            rj = r[j]
+            if j < hi:
+                f[j, 0] -= F0
+                f[j, 1] -= F1
+                f[j, 2] -= F2
+                t[j, 0] += M0 - rj * c0
+                t[j, 1] += M1 - rj * c1
+                t[j, 2] += M2 - rj * c2
+            else:
+                q = g0 + j - hi
+                gf[q, 0] -= F0
+                gf[q, 1] -= F1
+                gf[q, 2] -= F2
+                gt[q, 0] += M0 - rj * c0
+                gt[q, 1] += M1 - rj * c1
+                gt[q, 2] += M2 - rj * c2
+        add_row(f, t, i, fx, fy, fz, tx, ty, tz)
+        # static walls of row i (planes, cylinders)
+        if wrowptr[i + 1] > wrowptr[i]:
+            fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
+                                              ptab, rolling, dt, wrowptr, wnbr, whist)
             add_row(f, t, i, fx, fy, fz, tx, ty, tz)
-            # static walls of row i (planes, cylinders)
-            if wrowptr[i + 1] > wrowptr[i]:
-                fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
-                                                  ptab, rolling, dt, wrowptr, wnbr, whist)
-                add_row(f, t, i, fx, fy, fz, tx, ty, tz)
-    for c in range(nb):
+
+
+@njit_inline
+def add_ghosts(bounds, goff, gf, gt, f, t):
+    """Sum the ghost buffers into f, t in block order (after every block has run)."""
+    for c in range(bounds.shape[0] - 1):
         hi = bounds[c + 1]
         for q in range(goff[c + 1] - goff[c]):
             j = hi + q
             for d in range(3):
                 f[j, d] += gf[goff[c] + q, d]
                 t[j, d] += gt[goff[c] + q, d]
+
+
+@pjit
+def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
+    """Overwrite f, t with all pair and static-wall contact forces and torques.
+    touch[k] = 1 marks a slot whose history may be non-zero: open slots with touch 0 skip the
+    history entirely (most listed pairs do not touch; this saves a cache line per slot)."""
+    for c in prange(bounds.shape[0] - 1):
+        block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t)
+    add_ghosts(bounds, goff, gf, gt, f, t)
+
+
+@pjit
+def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t,
+                inv_m, inv_i, g0, g1, g2, x0, lim2, sync, part, ts, spin, max_waits, out):
+    """One parallel region for a step's first half and its forces (threads >= 2): each block
+    kicks twice and drifts its rows (`integrate.kick_kick_drift_rows`: the pending second half
+    and this step's first half), waits at `sync.barrier` for every block, and, if no particle
+    has moved more than sqrt(lim2) since the last neighbour build, runs `block_forces`; then
+    the ghosts are summed. out[0] = the largest squared displacement, out[1] = 1 if the forces
+    were computed, 0 if not (a rebuild is due, or the barrier failed: `sync.failed(sync)`);
+    the drift is done either way. sync (int32[2]) is zeroed here; part (float64[nblocks]) is
+    scratch. Needs at least as many threads as blocks (else the barrier times out after
+    max_waits x ts and the forces are left to the caller)."""
+    nb = bounds.shape[0] - 1
+    sync[0] = 0
+    sync[1] = 0
+    for c in prange(nb):
+        part[c] = kick_kick_drift_rows(bounds[c], bounds[c + 1], x, v, w, f, t, inv_m, inv_i,
+                                       g0, g1, g2, dt, x0)
+        if not barrier(sync, nb, ts, spin, max_waits):
+            continue
+        best = 0.0
+        for q in range(nb):
+            if part[q] > best:
+                best = part[q]
+        if best > lim2:
+            continue
+        block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t)
+    best = 0.0
+    for q in range(nb):
+        if part[q] > best:
+            best = part[q]
+    out[0] = best
+    if best > lim2 or sync[0] >= POISON:
+        out[1] = 0.0
+        return
+    add_ghosts(bounds, goff, gf, gt, f, t)
+    out[1] = 1.0
