@@ -295,10 +295,11 @@ class Simulation:
     def _fused_step_allowed(self) -> bool:
         """Whether steps with a pending second half run as one parallel region: threads >= 2,
         the half list, a platform with the futex barrier (`kernels.sync`), the sphere
-        integrator, and not switched off with the environment variable RPUD_FUSED_STEP=0
-        (a diagnostic: the two-region step, docs/performance.md)."""
+        integrator, compiled kernels (the barrier's atomics do not run as plain Python), and
+        not switched off with the environment variable RPUD_FUSED_STEP=0 (a diagnostic: the
+        two-region step, docs/performance.md)."""
         return (self.threads >= 2 and self.half and ksync.AVAILABLE and self._fuse_step
-                and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
+                and not _jit.JIT_DISABLED and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
 
     def _first_half_and_forces(self) -> bool:
         """Phases 1 (fused with the pending second half) and 3 + 4 in one parallel region
