@@ -80,13 +80,25 @@ def test_watchdog_catches_nan():
         sim.run(200)
 
 
-def test_restart_equals_continuous(tmp_path):
-    cont = chips.solve(tiny())
-    part = chips.solve(tiny(output_dir=str(tmp_path), checkpoint_interval=300))
+# two threads: long enough for the bed to touch (the floor from ~8,000 steps, pairs from ~9,000;
+# checkpoint at 10,000), where the steps run as one parallel region with forces
+# (chips.kernels.forces.step_forces)
+TOUCHING = BoxSettle(nx=6, ny=5, nz=4, n_settle=10000, n_dense=2000)
+
+
+@pytest.mark.parametrize("threads, box, every", [(1, TINY, 300), (2, TOUCHING, 10000)])
+def test_restart_equals_continuous(tmp_path, threads, box, every):
+    """Bitwise, on one thread and on two."""
+    cont = chips.solve(tiny(threads=threads, box_settle=box))
+    part = chips.solve(tiny(threads=threads, box_settle=box, output_dir=str(tmp_path),
+                            checkpoint_interval=every))
     res = chips.resume(tmp_path / "chips_checkpoint.npz")
     for a in ("x_m", "v_m_s", "w_rad_s", "series_ke_j", "series_t_s"):
         np.testing.assert_array_equal(getattr(res, a), getattr(cont, a))
-    assert res.summary()["steps"] == cont.summary()["steps"] == 600
+    steps = box.n_settle + box.n_dense
+    assert res.summary()["steps"] == cont.summary()["steps"] == steps
+    if threads == 2:
+        assert cont.summary()["contacts"] > 0
     np.testing.assert_array_equal(part.x_m, cont.x_m)
 
 
