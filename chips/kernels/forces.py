@@ -122,6 +122,16 @@ def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinde
     add_ghosts(bounds, goff, gf, gt, f, t)
 
 
+@njit_inline
+def _largest(part):
+    """max(part) of the blocks' squared displacements (all >= 0)."""
+    best = 0.0
+    for q in range(part.shape[0]):
+        if part[q] > best:
+            best = part[q]
+    return best
+
+
 @pjit
 def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t,
@@ -143,18 +153,11 @@ def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                                        g0, g1, g2, dt, x0)
         if not barrier(sync, nb, ts, spin, max_waits):
             continue
-        best = 0.0
-        for q in range(nb):
-            if part[q] > best:
-                best = part[q]
-        if best > lim2:
+        if _largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                      wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t)
-    best = 0.0
-    for q in range(nb):
-        if part[q] > best:
-            best = part[q]
+    best = _largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0

@@ -17,9 +17,10 @@ argument). A block that has slept `max_waits` timeouts gives up by adding POISON
 with a compare-and-swap that succeeds only while the counter is short of `nblocks`: the counter
 is the one place that decides, so either every block passes or every block fails (`failed`).
 Giving up happens only if the team has fewer threads than blocks (two blocks on one thread would
-wait for each other); the caller then finishes the step the ordinary way. Sleeping instead of spinning matters on a
-shared machine: spinning barriers (libgomp's GOMP_SPINCOUNT, or this one without the futex)
-ran 3-9x slower with one other busy process on the 2 cores (docs/performance.md).
+wait for each other); the caller then finishes the step the ordinary way. Sleeping instead of
+spinning matters on a shared machine: spinning barriers (libgomp's GOMP_SPINCOUNT, or this one
+without the futex) ran 3-9x slower with one other busy process on the 2 cores
+(docs/performance.md).
 
 Linux only (the futex system call; its number per architecture below); `AVAILABLE` is False
 elsewhere and the engine keeps two regions per step. The futex is called through libc's
@@ -135,8 +136,8 @@ def futex(typingctx, arr, idx, op, val, ts):
         tsa = context.make_array(signature.args[4])(context, builder, args[4])
         op_ = context.cast(builder, args[2], signature.args[2], types.int64)
         val_ = context.cast(builder, args[3], signature.args[3], types.int64)
-        fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(i64, [i64], var_arg=True),
-                                            "syscall")
+        fnty = ir.FunctionType(i64, [i64], var_arg=True)
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "syscall")
         return builder.call(fn, [ir.Constant(i64, FUTEX_NR or 0), builder.ptrtoint(ptr, i64), op_,
                                  val_, builder.ptrtoint(tsa.data, i64), ir.Constant(i64, 0),
                                  ir.Constant(i64, 0)])

@@ -79,7 +79,7 @@ def test_one_region_equals_its_two_halves_to_the_bit():
     assert out[0] == d2
     for k in STATE:
         assert np.array_equal(got[k], ref[k]), k
-    # and the forces are the bed's: not all zero, Newton's third law up to the walls' share
+    # and the bed's forces are in it (not all zero)
     assert np.abs(got["f"]).max() > 0.0
 
 
