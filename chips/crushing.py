@@ -192,7 +192,8 @@ class CrushRule:
         t = self.tool
         if t is not None and t.cand.size:
             kcr.scan_tool(sim.x, sim.r, sim.mat, t.cand, t.g, t.phi, t.ztool, t.material,
-                          sim.ptab, self.ereal, fc, np.zeros((3, 8)), pinch, load, touch)
+                          sim.ptab, self.ereal, fc, np.zeros((3, 8)), pinch, load, touch,
+                          t.skip)
         if self.body_of is not None:
             kcr.union_bodies(parent, self._body(sim))
         pin = np.zeros(n, dtype=np.uint8)

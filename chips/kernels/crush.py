@@ -153,11 +153,22 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
 
 @njit
 def scan_tool(x, r, mat, cand, g, phi, ztool, wmat, ptab, ereal, fc, scratch, pinch, load,
-              touch):
-    """The auger's contacts of the candidate spheres: pinch and load ratios, TOUCH_MOVING."""
+              touch, skip):
+    """The auger's contacts of the candidate spheres: pinch and load ratios, TOUCH_MOVING.
+    skip: the tool's free-candidate rows (`auger_walls`, one per candidate: p0, gap), or an
+    empty array (no skipping): a candidate whose tool-frame centre is within gap of p0 touches
+    nothing (the solid is rigid in the tool frame, its distance 1-Lipschitz) and is passed over
+    after a 3-component test - exactly what the full test would find."""
+    use_skip = skip.shape[0] == cand.shape[0]
     for q in range(cand.shape[0]):
         i = cand[q]
         xt, yt, zt = A.world_to_tool(x[i, 0], x[i, 1], x[i, 2], phi, ztool)
+        if use_skip and skip[q, 3] > 0.0:
+            dx = xt - skip[q, 0]
+            dy = yt - skip[q, 1]
+            dz = zt - skip[q, 2]
+            if dx * dx + dy * dy + dz * dz < skip[q, 3] * skip[q, 3]:
+                continue
         nc = A.auger_contacts(xt, yt, zt, r[i], g, scratch)
         a = mat[i]
         for c in range(nc):

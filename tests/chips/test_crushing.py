@@ -250,3 +250,62 @@ def test_classify_gives_the_rules_first_cause_and_the_live_peaks():
     assert np.array_equal(cause, want) and nb == np.count_nonzero(want >= 0) > 0
     assert {0, 1, 2} <= set(cause[live].tolist())           # every cause occurs
     assert np.array_equal(peak, np.maximum(peak0, [r.max() for r in ratios]))
+
+
+def test_tool_scan_passes_over_only_candidates_that_cannot_touch():
+    # the observer's auger scan with the tool's free-candidate rows (kernels.auger_walls) gives
+    # the pinch and load ratios and touch bits of the full scan: spheres on straight lines
+    # through the flute - some into the flight, shaft or tip - while the tool turns and
+    # vibrates, the rows set by the force pass 5 steps before each scan (stale on purpose: a
+    # skip that ignored the distance moved since would miss the spheres that came in); and the
+    # short path was taken
+    from chips.auger import AugerGeometry, pack_auger
+    from chips.kernels import auger as KA
+    from chips.kernels import auger_walls as kaw
+    from chips.kernels import crush as kcr
+    from chips.kernels.contact import N_HIST, ROLLING_CODES
+    from chips.materials import Interaction, pair_table
+    from chips.tool import new_skip
+    mat, steel = chip(1e7), Material(density=7800.0, youngs_modulus=2.0e11, poisson_ratio=0.29)
+    tab = pair_table([mat, steel], {(0, 0): Interaction(), (0, 1): Interaction(0.5, 0.3, 0.0),
+                                    (1, 1): Interaction()})
+    ereal = np.array([[effective_youngs_modulus(a, b) for b in (mat, steel)]
+                      for a in (mat, steel)])
+    rng = np.random.default_rng(11)
+    geom = AugerGeometry()
+    g = pack_auger(geom)
+    n, steps, dt = 60, 400, 2e-6
+    rad = rng.uniform(0.1e-3, 0.4e-3, n)
+    rho = rng.uniform(geom.shaft_radius, geom.outer_radius + 0.2e-3, n)
+    th = rng.uniform(-math.pi, math.pi, n)
+    x0 = np.stack([rho * np.cos(th), rho * np.sin(th),
+                   rng.uniform(geom.z_bottom - 0.5e-3, geom.z_bottom + 4e-3, n)], 1)
+    vel = rng.normal(scale=0.5, size=(n, 3))
+    m = mat.density * 4 / 3 * math.pi * rad ** 3
+    fc = crushing_force(2 * rad, Crushing())
+    cand, matid, zero = np.arange(n, dtype=np.int64), np.zeros(n, np.int32), np.zeros((n, 3))
+    skip, hist = new_skip(n), np.zeros((n * kaw.N_COMP, N_HIST))
+    passed = touched = 0
+    for k in range(steps):
+        phi, zt = 12.0 * k * dt, 0.3e-3 * math.sin(2 * math.pi * 50.0 * k * dt)
+        x = x0 + vel * k * dt
+        if k % 10 == 5:
+            kaw.auger_forces(x, vel, zero, rad, m, matid, cand, hist,
+                             np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), skip,
+                             g, phi, zt, 12.0, 12.0, 0.0, 1, tab, ROLLING_CODES["off"], dt,
+                             np.zeros((n, 3)), np.zeros((n, 3)))
+        if k % 10:
+            continue
+        p = np.array([KA.world_to_tool(*xi, phi, zt) for xi in x])
+        passed += int(np.sum((skip[:, 3] > 0) & (np.sum((p - skip[:, :3]) ** 2, 1)
+                                                  < skip[:, 3] ** 2)))
+        out = []
+        for rows in (skip, np.zeros((0, kaw.SKIP_COLS))):
+            pinch, load, touch = np.zeros(n), np.zeros(n), np.zeros(n, np.uint8)
+            kcr.scan_tool(x, rad, matid, cand, g, phi, zt, 1, tab, ereal, fc, np.zeros((3, 8)),
+                          pinch, load, touch, rows)
+            out.append((pinch, load, touch))
+        for a, b in zip(*out):
+            np.testing.assert_array_equal(a, b)
+        touched += int(np.count_nonzero(out[1][2]))
+    assert touched > 20 and passed > 0.25 * n * steps / 10     # measured: ~1,100 of 2,400
