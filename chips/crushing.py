@@ -167,8 +167,18 @@ class CrushRule:
             self._body_cur = np.ascontiguousarray(self.body_of[sim.ids])
         return self._body_cur
 
+    def collision_arrays(self, sim):
+        """(fc, ereal, hit) in the current order, for the engine's force pass."""
+        return self._fc(sim), self.ereal, self.hit
+
     def add_forces(self, sim):
-        """The per-step collision scan (no force is changed)."""
+        """The per-step collision scan (no force is changed). From the second step on it runs
+        inside the engine's half-list force pass (`Simulation.scan_in_force_pass`: the same
+        per-contact code, `kernels.crush.pair_hits` and `wall_hits`, without a second pass over
+        the list); here on the first step, and every step of a full-list engine."""
+        if sim.collision_hook is self and sim.half:
+            return
+        sim.scan_in_force_pass(self)
         kcr.scan_contacts(sim.x, sim.v, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr, sim.planes,
                           sim.cylinders, sim.wrowptr, sim.wnbr, sim.ptab, self.ereal,
                           self._fc(sim), sim.dt, self.hit, self.hit, self.hit,

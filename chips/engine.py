@@ -275,6 +275,7 @@ class Simulation:
         ng = int(self.goff[-1])
         self.gf = np.zeros((ng, 3))
         self.gt = np.zeros((ng, 3))
+        self.gh = np.zeros(ng)
         self._part = np.zeros(self.bounds.size - 1)
 
     #: the one-region step (`kernels.forces.step_forces`) is used by this engine class; a
@@ -315,7 +316,8 @@ class Simulation:
         kf.step_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
                        self.hist, self.touch, self.planes, self.cylinders, self.wrowptr,
                        self.wnbr, self.whist, self.ptab, self._rolling_code, self.dt,
-                       self.bounds, self.goff, self.gf, self.gt, self.f, self.t, self.inv_m,
+                       self.bounds, self.goff, self.gf, self.gt, self.f, self.t,
+                       *self._collision_arrays(), self.inv_m,
                        self.inv_i, g[0], g[1], g[2], self.x0, 0.25 * self.skin * self.skin,
                        self._sync, self._part, self._fused_ts, self.FUSED_SPIN,
                        self.FUSED_MAX_WAITS, out)
@@ -388,7 +390,8 @@ class Simulation:
                               self.nbr, self.hist, self.touch, self.planes, self.cylinders,
                               self.wrowptr,
                               self.wnbr, self.whist, self.ptab, self._rolling_code, self.dt,
-                              self.bounds, self.goff, self.gf, self.gt, self.f, self.t)
+                              self.bounds, self.goff, self.gf, self.gt, self.f, self.t,
+                              *self._collision_arrays())
         else:
             kc.pair_forces_full(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr,
                                 self.nbr, self.hist, self.ptab, self._rolling_code, self.dt,
@@ -396,6 +399,26 @@ class Simulation:
             kw.wall_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.planes,
                            self.cylinders, self.ptab, self._rolling_code, self.dt, self.wrowptr,
                            self.wnbr, self.whist, self.f, self.t)
+
+    #: the hook whose per-step collision scan runs inside the half-list force pass (a
+    #: `chips.crushing.CrushRule` registers itself on its first step: `scan_in_force_pass`)
+    collision_hook = None
+    _NO_SCAN = (np.zeros(0), np.zeros((0, 0)), np.zeros(0))
+
+    def scan_in_force_pass(self, hook) -> bool:
+        """Let the force pass run `hook`'s per-step collision scan from the next step on
+        (kernels.forces.block_forces; hook.collision_arrays(sim) -> (fc, ereal, hit) in the
+        current order). Only the half-list pass does; returns whether this engine will."""
+        if not self.half or self.collision_hook not in (None, hook):
+            return False
+        self.collision_hook = hook
+        return True
+
+    def _collision_arrays(self):
+        """(fc, ereal, hit, gh) of the force pass: the collision hook's, or empty (no scan)."""
+        h = self.collision_hook
+        fc, ereal, hit = self._NO_SCAN if h is None else h.collision_arrays(self)
+        return fc, ereal, hit, self.gh
 
     def _tool_forces(self):
         """Phase 5: the tool moves to the current time and adds its contact forces."""

@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from .._jit import njit
+from .._jit import njit, njit_inline
 from . import auger as A
 from .walls import wall_geometry
 
@@ -81,6 +81,50 @@ def _new(delta, vn, dt):
     return vn < 0.0 and delta <= -vn * dt
 
 
+@njit_inline
+def pair_hits(i, j, v, r, m, mat, ptab, ereal, fc, dt, dx, dy, dz, dd):
+    """The per-step collision scan of one listed pair (i, j) at x_i - x_j = (dx, dy, dz), dd =
+    its square: the hit ratios (of i, of j) if their contact began within this step, else (0,
+    0). The one code of this test: `scan_contacts` (per-step mode) and the force pass
+    (`kernels.forces.block_forces`, where the scan runs inside the pass) both call it."""
+    rs = r[i] + r[j]
+    if dd > APART * rs * rs:    # certainly apart: the test below would skip it too
+        return 0.0, 0.0
+    d = math.sqrt(dd)
+    delta = rs - d
+    if delta <= 0.0 or d == 0.0:
+        return 0.0, 0.0
+    vn = ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy + (v[i, 2] - v[j, 2]) * dz) / d
+    if not _new(delta, vn, dt):
+        return 0.0, 0.0
+    r_eff = r[i] * r[j] / (r[i] + r[j])
+    m_eff = m[i] * m[j] / (m[i] + m[j])
+    a = mat[i]
+    b = mat[j]
+    hi = _pinch_load_hit(delta, vn, r_eff, m_eff, ereal[a, b], ptab[a, b, 0], fc[i], True)[2]
+    hj = _pinch_load_hit(delta, vn, r_eff, m_eff, ereal[a, b], ptab[a, b, 0], fc[j], True)[2]
+    return hi, hj
+
+
+@njit_inline
+def wall_hits(i, x, v, r, m, mat, planes, cylinders, wrowptr, wnbr, ptab, ereal, fc, dt):
+    """The per-step collision scan of the static-wall slots of sphere i: the largest hit ratio
+    of the contacts that began within this step (0 if none)."""
+    best = 0.0
+    for k in range(wrowptr[i], wrowptr[i + 1]):
+        delta, enx, eny, enz, vwx, vwy, vwz, wwz, wm = wall_geometry(
+            planes, cylinders, wnbr[k], x[i, 0], x[i, 1], x[i, 2], r[i])
+        if delta <= 0.0:
+            continue
+        vn = (v[i, 0] - vwx) * enx + (v[i, 1] - vwy) * eny + (v[i, 2] - vwz) * enz
+        if not _new(delta, vn, dt):
+            continue
+        a = mat[i]
+        best = max(best, _pinch_load_hit(delta, vn, r[i], m[i], ereal[a, wm], ptab[a, wm, 0],
+                                          fc[i], True)[2])
+    return best
+
+
 @njit
 def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr, ptab, ereal,
                   fc, dt, pinch, load, hit, touch, parent):
@@ -92,6 +136,20 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
     full = parent.shape[0] > 0
     n = x.shape[0]
     npl = planes.shape[0]
+    if not full:
+        for i in range(n):
+            for k in range(rowptr[i], rowptr[i + 1]):
+                j = nbr[k]
+                dx = x[i, 0] - x[j, 0]
+                dy = x[i, 1] - x[j, 1]
+                dz = x[i, 2] - x[j, 2]
+                hi, hj = pair_hits(i, j, v, r, m, mat, ptab, ereal, fc, dt, dx, dy, dz,
+                                   dx * dx + dy * dy + dz * dz)
+                hit[i] = max(hit[i], hi)
+                hit[j] = max(hit[j], hj)
+            hit[i] = max(hit[i], wall_hits(i, x, v, r, m, mat, planes, cylinders, wrowptr,
+                                           wnbr, ptab, ereal, fc, dt))
+        return
     for i in range(n):
         for k in range(rowptr[i], rowptr[i + 1]):
             j = nbr[k]

@@ -17,6 +17,7 @@ import numpy as np
 
 from .._jit import njit_inline, pjit, prange
 from .contact import add_row, add_to_i, pair_contact
+from .crush import pair_hits, wall_hits
 from .integrate import kick_kick_drift_rows
 from .sync import POISON, barrier
 from .walls import wall_row
@@ -44,12 +45,18 @@ def plan_blocks(rowptr: np.ndarray, nbr: np.ndarray, nblocks: int):
 
 @njit_inline
 def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
+                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit,
+                 gh):
     """Block c of the force pass: overwrite f, t of its rows and its ghost rows with the pair
-    and static-wall forces of its rows (module docstring)."""
+    and static-wall forces of its rows (module docstring). With a crushing rule's arrays
+    (hit of size n; else empty) the rule's per-step collision scan runs in the same pass:
+    hit[i] = max(hit[i], ratio) of every touching contact that began within this step
+    (`crush.pair_hits`, `crush.wall_hits`; crushing force fc and real moduli ereal per sphere
+    and material pair), j's ratios of other blocks through the ghost maxima gh."""
     lo = bounds[c]
     hi = bounds[c + 1]
     g0 = goff[c]
+    scan = hit.shape[0] == x.shape[0]
     for i in range(lo, hi):
         for d in range(3):
             f[i, d] = 0.0
@@ -58,6 +65,8 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
         for d in range(3):
             gf[q, d] = 0.0
             gt[q, d] = 0.0
+        if scan:
+            gh[q] = 0.0
     for i in range(lo, hi):
         ri = r[i]
         fx = fy = fz = tx = ty = tz = 0.0
@@ -75,6 +84,14 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
             fx, fy, fz, tx, ty, tz = add_to_i(fx, fy, fz, tx, ty, tz, ri, F0, F1, F2,
                                               c0, c1, c2, M0, M1, M2)
             rj = r[j]
+            hj = 0.0
+            if scan:
+                dx = x[i, 0] - x[j, 0]
+                dy = x[i, 1] - x[j, 1]
+                dz = x[i, 2] - x[j, 2]
+                h_i, hj = pair_hits(i, j, v, r, m, mat, ptab, ereal, fc, dt, dx, dy, dz,
+                                    dx * dx + dy * dy + dz * dz)
+                hit[i] = max(hit[i], h_i)
             if j < hi:
                 f[j, 0] -= F0
                 f[j, 1] -= F1
@@ -82,6 +99,8 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
                 t[j, 0] += M0 - rj * c0
                 t[j, 1] += M1 - rj * c1
                 t[j, 2] += M2 - rj * c2
+                if scan:
+                    hit[j] = max(hit[j], hj)
             else:
                 q = g0 + j - hi
                 gf[q, 0] -= F0
@@ -90,17 +109,24 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
                 gt[q, 0] += M0 - rj * c0
                 gt[q, 1] += M1 - rj * c1
                 gt[q, 2] += M2 - rj * c2
+                if scan:
+                    gh[q] = max(gh[q], hj)
         add_row(f, t, i, fx, fy, fz, tx, ty, tz)
         # static walls of row i (planes, cylinders)
         if wrowptr[i + 1] > wrowptr[i]:
             fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
                                               ptab, rolling, dt, wrowptr, wnbr, whist)
             add_row(f, t, i, fx, fy, fz, tx, ty, tz)
+            if scan:
+                hit[i] = max(hit[i], wall_hits(i, x, v, r, m, mat, planes, cylinders, wrowptr,
+                                               wnbr, ptab, ereal, fc, dt))
 
 
 @njit_inline
-def add_ghosts(bounds, goff, gf, gt, f, t):
-    """Sum the ghost buffers into f, t in block order (after every block has run)."""
+def add_ghosts(bounds, goff, gf, gt, f, t, hit, gh):
+    """Sum the ghost buffers into f, t in block order (after every block has run); the ghost
+    hit maxima into hit (when the collision scan ran: hit not empty)."""
+    scan = hit.shape[0] == f.shape[0]
     for c in range(bounds.shape[0] - 1):
         hi = bounds[c + 1]
         for q in range(goff[c + 1] - goff[c]):
@@ -108,18 +134,23 @@ def add_ghosts(bounds, goff, gf, gt, f, t):
             for d in range(3):
                 f[j, d] += gf[goff[c] + q, d]
                 t[j, d] += gt[goff[c] + q, d]
+            if scan:
+                hit[j] = max(hit[j], gh[goff[c] + q])
 
 
 @pjit
 def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
-    """Overwrite f, t with all pair and static-wall contact forces and torques.
+                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit,
+                   gh):
+    """Overwrite f, t with all pair and static-wall contact forces and torques (and, with a
+    crushing rule's fc, ereal, hit, gh, run its collision scan: `block_forces`).
     touch[k] = 1 marks a slot whose history may be non-zero: open slots with touch 0 skip the
     history entirely (most listed pairs do not touch; this saves a cache line per slot)."""
     for c in prange(bounds.shape[0] - 1):
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
-                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t)
-    add_ghosts(bounds, goff, gf, gt, f, t)
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
+                     ereal, hit, gh)
+    add_ghosts(bounds, goff, gf, gt, f, t, hit, gh)
 
 
 @njit_inline
@@ -134,7 +165,7 @@ def _largest(part):
 
 @pjit
 def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t,
+                wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit, gh,
                 inv_m, inv_i, g0, g1, g2, x0, lim2, sync, part, ts, spin, max_waits, out):
     """One parallel region for a step's first half and its forces (threads >= 2): each block
     kicks twice and drifts its rows (`integrate.kick_kick_drift_rows`: the pending second half
@@ -156,11 +187,12 @@ def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
         if _largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
-                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t)
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
+                     ereal, hit, gh)
     best = _largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0
         return
-    add_ghosts(bounds, goff, gf, gt, f, t)
+    add_ghosts(bounds, goff, gf, gt, f, t, hit, gh)
     out[1] = 1.0

@@ -127,7 +127,10 @@ def test_dead_load_breaks_at_crushing_force(g):
 
 @pytest.mark.parametrize("g", G_RED)
 @pytest.mark.parametrize("ratio", [0.9, 1.1])
-def test_collision_breaks_above_breakage_speed_only(g, ratio):
+@pytest.mark.parametrize("full", [False, True])
+def test_collision_breaks_above_breakage_speed_only(g, ratio, full):
+    # on the half list the collision scan runs inside the force pass from the rule's second
+    # step on; on the full list the rule scans on its own: the same verdicts
     sec = Crushing(rule="strength", strength=1e5)              # v_b ~ 1 m/s
     mat = chip(g)
     e_real = effective_youngs_modulus(*real_materials([mat, mat], mat, sec.youngs_modulus))
@@ -137,9 +140,10 @@ def test_collision_breaks_above_breakage_speed_only(g, ratio):
     v0 = ratio * vb
     tc = hertz_contact_time(m, R, effective_youngs_modulus(mat, mat), v0)
     sim = make_sim([[0, 0, R + 1e-7]], material=mat, dt=tc / 100, v=[[0, 0, -v0]], watchdog=Watchdog(energy_scale=1.0),
-                   planes=[plane((0, 0, 0), (0, 0, 1))])
+                   planes=[plane((0, 0, 0), (0, 0, 1))], full_list=full)
     rule, rec = attach(sim, mat, sec)
     ev = run_until(sim, rule, rec, 300, chunk=50)
+    assert (sim.collision_hook is rule) == (not full)
     if ratio > 1:
         assert ev is not None and ev[1] == "collision"
     else:
@@ -309,3 +313,40 @@ def test_tool_scan_passes_over_only_candidates_that_cannot_touch():
             np.testing.assert_array_equal(a, b)
         touched += int(np.count_nonzero(out[1][2]))
     assert touched > 20 and passed > 0.25 * n * steps / 10     # measured: ~1,100 of 2,400
+
+
+@pytest.mark.parametrize("nblocks", [1, 3])
+def test_collision_scan_in_the_force_pass_equals_the_standalone_scan(nblocks):
+    # the rule's per-step collision scan run inside the half-list force pass
+    # (kernels.forces.block_forces) gives the hit ratios of the standalone scan
+    # (kernels.crush.scan_contacts) bit for bit - on one block and on three (the ratios of
+    # partners in other blocks go through the ghost maxima) - while a falling lattice lands:
+    # the floor and the pairs give new contacts at many steps
+    import chips
+    from chips.kernels import crush as kcr
+    from chips.kernels import forces as kf
+    from chips.params import BoxSettle
+    from chips.scenes import box_settle as bs
+    sim = bs.simulation(chips.Params(scene="box_settle", threads=1, box_settle=BoxSettle(
+        nx=8, ny=8, nz=4, n_settle=1, n_dense=0)))[0]
+    sim.run(5900)
+    n = sim.n
+    fc = np.linspace(0.5, 2.0, n)
+    ereal = 10.0 * sim.ptab[:, :, 0]
+    hits = 0
+    for _ in range(1500):
+        sim.run(1)
+        bounds, goff = kf.plan_blocks(sim.rowptr, sim.nbr, nblocks)
+        ng = int(goff[-1])
+        fused, alone = np.zeros(n), np.zeros(n)
+        kf.contact_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr,
+                          sim.hist.copy(), sim.touch.copy(), sim.planes, sim.cylinders,
+                          sim.wrowptr, sim.wnbr, sim.whist.copy(), sim.ptab, sim._rolling_code,
+                          sim.dt, bounds, goff, np.zeros((ng, 3)), np.zeros((ng, 3)),
+                          np.zeros((n, 3)), np.zeros((n, 3)), fc, ereal, fused, np.zeros(ng))
+        kcr.scan_contacts(sim.x, sim.v, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr, sim.planes,
+                          sim.cylinders, sim.wrowptr, sim.wnbr, sim.ptab, ereal, fc, sim.dt,
+                          alone, alone, alone, np.zeros(0, np.uint8), np.zeros(0, np.int64))
+        np.testing.assert_array_equal(fused, alone)
+        hits += np.count_nonzero(alone)
+    assert hits > 100, hits
