@@ -17,7 +17,7 @@ import numpy as np
 
 from .._jit import njit_inline, pjit, prange
 from .contact import add_row, add_to_i, pair_contact
-from .crush import pair_hits, wall_hits
+from .crush_law import pair_hits
 from .integrate import kick_kick_drift_rows
 from .sync import POISON, barrier
 from .walls import wall_row
@@ -51,8 +51,9 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
     and static-wall forces of its rows (module docstring). With a crushing rule's arrays
     (hit of size n; else empty) the rule's per-step collision scan runs in the same pass:
     hit[i] = max(hit[i], ratio) of every touching contact that began within this step
-    (`crush.pair_hits`, `crush.wall_hits`; crushing force fc and real moduli ereal per sphere
-    and material pair), j's ratios of other blocks through the ghost maxima gh."""
+    (`crush_law.pair_hits`, and `crush_law.wall_hit` in `walls.wall_row`; crushing force fc
+    and real moduli ereal per sphere and material pair), j's ratios of other blocks through the
+    ghost maxima gh."""
     lo = bounds[c]
     hi = bounds[c + 1]
     g0 = goff[c]
@@ -115,11 +116,9 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
         # static walls of row i (planes, cylinders)
         if wrowptr[i + 1] > wrowptr[i]:
             fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
-                                              ptab, rolling, dt, wrowptr, wnbr, whist)
+                                              ptab, rolling, dt, wrowptr, wnbr, whist, fc,
+                                              ereal, hit)
             add_row(f, t, i, fx, fy, fz, tx, ty, tz)
-            if scan:
-                hit[i] = max(hit[i], wall_hits(i, x, v, r, m, mat, planes, cylinders, wrowptr,
-                                               wnbr, ptab, ereal, fc, dt))
 
 
 @njit_inline

@@ -26,6 +26,7 @@ from .._jit import njit, njit_inline, pjit, prange
 import numpy as np
 
 from .contact import add_row, add_to_i, clear_history, sphere_contact
+from .crush_law import wall_hit
 
 # plane rows: px py pz nx ny nz vx vy vz material
 PL_COLS = 10
@@ -132,11 +133,14 @@ def wall_geometry(planes, cylinders, wi, px, py, pz, ri):
 
 @njit_inline
 def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowptr, wnbr,
-             whist):
-    """Sum of the static-wall contacts of sphere i: (F (3), T (3))."""
+             whist, fc, ereal, hit):
+    """Sum of the static-wall contacts of sphere i: (F (3), T (3)). With a crushing rule's
+    arrays (hit of size n; else empty) also its per-step collision test of each contact
+    (`crush_law.wall_hit`): hit[i] = max(hit[i], ratio)."""
     ri = r[i]
     mi = m[i]
     a = mat[i]
+    scan = hit.shape[0] == x.shape[0]
     fx = fy = fz = tx = ty = tz = 0.0
     for k in range(wrowptr[i], wrowptr[i + 1]):
         delta, enx, eny, enz, vwx, vwy, vwz, wwz, wm = wall_geometry(
@@ -144,6 +148,9 @@ def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowpt
         if delta <= 0.0:
             clear_history(whist, k)
             continue
+        if scan:
+            hit[i] = max(hit[i], wall_hit(i, v, r, m, mat, ptab, ereal, fc, dt, delta, enx, eny,
+                                          enz, vwx, vwy, vwz, wm))
         F0, F1, F2, c0, c1, c2, M0, M1, M2 = sphere_contact(
             whist, k, enx, eny, enz, delta,
             v[i, 0] - vwx, v[i, 1] - vwy, v[i, 2] - vwz,
@@ -160,9 +167,12 @@ def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowpt
 def wall_forces(x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowptr, wnbr,
                 whist, f, t):
     """Add plane and cylinder forces to f, t (rows of the wall list; one thread per row)."""
+    none1 = np.zeros(0)
+    none2 = np.zeros((0, 0))
     for i in prange(x.shape[0]):
         if wrowptr[i + 1] == wrowptr[i]:
             continue
         fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab,
-                                          rolling, dt, wrowptr, wnbr, whist)
+                                          rolling, dt, wrowptr, wnbr, whist, none1, none2,
+                                          none1)
         add_row(f, t, i, fx, fy, fz, tx, ty, tz)
