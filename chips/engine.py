@@ -27,6 +27,9 @@ phases 1, 3 and 4 in one parallel region (`kernels.forces.step_forces`: kick-dri
 inside the region, the force pass; the rebuild check of phase 2 between them, and a due rebuild
 leaves the forces to the ordinary phases): one region start and join per step instead of two
 (docs/performance.md, "one parallel region per step"). One thread keeps the two kernels.
+A hook that scans the contacts every step without changing forces (the crushing rule's
+collision scan) may ask the half-list pass of phases 3 + 4 to run its scan inside the pass
+(`Simulation.scan_in_force_pass`): the same per-contact code, no second pass over the list.
 """
 from __future__ import annotations
 
@@ -304,7 +307,7 @@ class Simulation:
 
     def _first_half_and_forces(self) -> bool:
         """Phases 1 (fused with the pending second half) and 3 + 4 in one parallel region
-        (`kernels.forces.step_forces`). Returns False if the forces are still to be computed:
+        (`kernels.forces.step_forces`, or `step_forces_scan` with a collision hook). Returns False if the forces are still to be computed:
         a rebuild is due (the drift is done either way), or fewer threads run than there are
         blocks (nothing was done: the ordinary phases follow), or the barrier failed (then the
         one-region step is switched off for this simulation, with a warning)."""
@@ -313,14 +316,15 @@ class Simulation:
             return False
         g = self.gravity
         out = self._fused_out
-        kf.step_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
-                       self.hist, self.touch, self.planes, self.cylinders, self.wrowptr,
-                       self.wnbr, self.whist, self.ptab, self._rolling_code, self.dt,
-                       self.bounds, self.goff, self.gf, self.gt, self.f, self.t,
-                       *self._collision_arrays(), self.inv_m,
-                       self.inv_i, g[0], g[1], g[2], self.x0, 0.25 * self.skin * self.skin,
-                       self._sync, self._part, self._fused_ts, self.FUSED_SPIN,
-                       self.FUSED_MAX_WAITS, out)
+        h = self.collision_hook
+        kern, scan = (kf.step_forces, ()) if h is None else \
+            (kf.step_forces_scan, (*h.collision_arrays(self), self.gh))
+        kern(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
+             self.hist, self.touch, self.planes, self.cylinders, self.wrowptr, self.wnbr,
+             self.whist, self.ptab, self._rolling_code, self.dt, self.bounds, self.goff,
+             self.gf, self.gt, self.f, self.t, *scan, self.inv_m, self.inv_i, g[0], g[1], g[2],
+             self.x0, 0.25 * self.skin * self.skin, self._sync, self._part, self._fused_ts,
+             self.FUSED_SPIN, self.FUSED_MAX_WAITS, out)
         self._disp[0] = out[0]
         if ksync.failed(self._sync):
             self._fused = False
@@ -386,12 +390,13 @@ class Simulation:
         """Phases 3 + 4: pair forces, then wall forces, into self.f / self.t (they are
         overwritten; gravity is in the integrator)."""
         if self.half:
-            kf.contact_forces(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr,
-                              self.nbr, self.hist, self.touch, self.planes, self.cylinders,
-                              self.wrowptr,
-                              self.wnbr, self.whist, self.ptab, self._rolling_code, self.dt,
-                              self.bounds, self.goff, self.gf, self.gt, self.f, self.t,
-                              *self._collision_arrays())
+            h = self.collision_hook
+            kern, scan = (kf.contact_forces, ()) if h is None else \
+                (kf.contact_forces_scan, (*h.collision_arrays(self), self.gh))
+            kern(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
+                 self.hist, self.touch, self.planes, self.cylinders, self.wrowptr, self.wnbr,
+                 self.whist, self.ptab, self._rolling_code, self.dt, self.bounds, self.goff,
+                 self.gf, self.gt, self.f, self.t, *scan)
         else:
             kc.pair_forces_full(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr,
                                 self.nbr, self.hist, self.ptab, self._rolling_code, self.dt,
@@ -403,7 +408,6 @@ class Simulation:
     #: the hook whose per-step collision scan runs inside the half-list force pass (a
     #: `chips.crushing.CrushRule` registers itself on its first step: `scan_in_force_pass`)
     collision_hook = None
-    _NO_SCAN = (np.zeros(0), np.zeros((0, 0)), np.zeros(0))
 
     def scan_in_force_pass(self, hook) -> bool:
         """Let the force pass run `hook`'s per-step collision scan from the next step on
@@ -413,12 +417,6 @@ class Simulation:
             return False
         self.collision_hook = hook
         return True
-
-    def _collision_arrays(self):
-        """(fc, ereal, hit, gh) of the force pass: the collision hook's, or empty (no scan)."""
-        h = self.collision_hook
-        fc, ereal, hit = self._NO_SCAN if h is None else h.collision_arrays(self)
-        return fc, ereal, hit, self.gh
 
     def _tool_forces(self):
         """Phase 5: the tool moves to the current time and adds its contact forces."""

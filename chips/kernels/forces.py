@@ -45,11 +45,12 @@ def plan_blocks(rowptr: np.ndarray, nbr: np.ndarray, nblocks: int):
 
 @njit_inline
 def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit,
+                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, scan, fc, ereal, hit,
                  gh):
     """Block c of the force pass: overwrite f, t of its rows and its ghost rows with the pair
     and static-wall forces of its rows (module docstring). With a crushing rule's arrays
-    (hit of size n; else empty) the rule's per-step collision scan runs in the same pass:
+    (scan: a constant at each call site, so the pass without it compiles without its code)
+    the rule's per-step collision scan runs in the same pass:
     hit[i] = max(hit[i], ratio) of every touching contact that began within this step
     (`crush_law.pair_hits`, and `crush_law.wall_hit` in `walls.wall_row`; crushing force fc
     and real moduli ereal per sphere and material pair), j's ratios of other blocks through the
@@ -57,7 +58,6 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
     lo = bounds[c]
     hi = bounds[c + 1]
     g0 = goff[c]
-    scan = hit.shape[0] == x.shape[0]
     for i in range(lo, hi):
         for d in range(3):
             f[i, d] = 0.0
@@ -116,16 +116,15 @@ def block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylind
         # static walls of row i (planes, cylinders)
         if wrowptr[i + 1] > wrowptr[i]:
             fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders,
-                                              ptab, rolling, dt, wrowptr, wnbr, whist, fc,
-                                              ereal, hit)
+                                              ptab, rolling, dt, wrowptr, wnbr, whist, scan,
+                                              fc, ereal, hit)
             add_row(f, t, i, fx, fy, fz, tx, ty, tz)
 
 
 @njit_inline
-def add_ghosts(bounds, goff, gf, gt, f, t, hit, gh):
-    """Sum the ghost buffers into f, t in block order (after every block has run); the ghost
-    hit maxima into hit (when the collision scan ran: hit not empty)."""
-    scan = hit.shape[0] == f.shape[0]
+def add_ghosts(bounds, goff, gf, gt, f, t, scan, hit, gh):
+    """Sum the ghost buffers into f, t in block order (after every block has run); with the
+    collision scan, the ghost hit maxima into hit."""
     for c in range(bounds.shape[0] - 1):
         hi = bounds[c + 1]
         for q in range(goff[c + 1] - goff[c]):
@@ -137,19 +136,36 @@ def add_ghosts(bounds, goff, gf, gt, f, t, hit, gh):
                 hit[j] = max(hit[j], gh[goff[c] + q])
 
 
-@pjit
-def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit,
-                   gh):
-    """Overwrite f, t with all pair and static-wall contact forces and torques (and, with a
-    crushing rule's fc, ereal, hit, gh, run its collision scan: `block_forces`).
-    touch[k] = 1 marks a slot whose history may be non-zero: open slots with touch 0 skip the
-    history entirely (most listed pairs do not touch; this saves a cache line per slot)."""
+@njit_inline
+def _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, scan, fc, ereal, hit, gh):
     for c in prange(bounds.shape[0] - 1):
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
-                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
-                     ereal, hit, gh)
-    add_ghosts(bounds, goff, gf, gt, f, t, hit, gh)
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, scan,
+                     fc, ereal, hit, gh)
+    add_ghosts(bounds, goff, gf, gt, f, t, scan, hit, gh)
+
+
+@pjit
+def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                   wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
+    """Overwrite f, t with all pair and static-wall contact forces and torques.
+    touch[k] = 1 marks a slot whose history may be non-zero: open slots with touch 0 skip the
+    history entirely (most listed pairs do not touch; this saves a cache line per slot)."""
+    _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, False, r, gf, r, r)
+
+
+@pjit
+def contact_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
+                        wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
+                        ereal, hit, gh):
+    """`contact_forces` with a crushing rule's per-step collision scan in the same pass
+    (`block_forces`; fc, ereal, hit in the current order, gh the ghost maxima, one per ghost
+    row). A kernel of its own so the pass without the scan carries none of its code (the
+    runtime flag cost the box_settle pass ~10 % on one thread)."""
+    _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, True, fc, ereal, hit, gh)
 
 
 @njit_inline
@@ -164,7 +180,7 @@ def _largest(part):
 
 @pjit
 def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
-                wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit, gh,
+                wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t,
                 inv_m, inv_i, g0, g1, g2, x0, lim2, sync, part, ts, spin, max_waits, out):
     """One parallel region for a step's first half and its forces (threads >= 2): each block
     kicks twice and drifts its rows (`integrate.kick_kick_drift_rows`: the pending second half
@@ -186,12 +202,41 @@ def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
         if _largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
-                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
-                     ereal, hit, gh)
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, False,
+                     r, gf, r, r)
     best = _largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0
         return
-    add_ghosts(bounds, goff, gf, gt, f, t, hit, gh)
+    add_ghosts(bounds, goff, gf, gt, f, t, False, r, r)
+    out[1] = 1.0
+
+
+@pjit
+def step_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                     wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc, ereal, hit,
+                     gh, inv_m, inv_i, g0, g1, g2, x0, lim2, sync, part, ts, spin, max_waits,
+                     out):
+    """`step_forces` with a crushing rule's per-step collision scan in its force pass
+    (`contact_forces_scan`; the same loop with the scan compiled in)."""
+    nb = bounds.shape[0] - 1
+    sync[0] = 0
+    sync[1] = 0
+    for c in prange(nb):
+        part[c] = kick_kick_drift_rows(bounds[c], bounds[c + 1], x, v, w, f, t, inv_m, inv_i,
+                                       g0, g1, g2, dt, x0)
+        if not barrier(sync, nb, ts, spin, max_waits):
+            continue
+        if _largest(part) > lim2:
+            continue
+        block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
+                     wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, True,
+                     fc, ereal, hit, gh)
+    best = _largest(part)
+    out[0] = best
+    if best > lim2 or sync[0] >= POISON:
+        out[1] = 0.0
+        return
+    add_ghosts(bounds, goff, gf, gt, f, t, True, hit, gh)
     out[1] = 1.0

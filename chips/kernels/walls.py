@@ -133,14 +133,13 @@ def wall_geometry(planes, cylinders, wi, px, py, pz, ri):
 
 @njit_inline
 def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowptr, wnbr,
-             whist, fc, ereal, hit):
-    """Sum of the static-wall contacts of sphere i: (F (3), T (3)). With a crushing rule's
-    arrays (hit of size n; else empty) also its per-step collision test of each contact
+             whist, scan, fc, ereal, hit):
+    """Sum of the static-wall contacts of sphere i: (F (3), T (3)). With scan (a constant at
+    each call site) also a crushing rule's per-step collision test of each contact
     (`crush_law.wall_hit`): hit[i] = max(hit[i], ratio)."""
     ri = r[i]
     mi = m[i]
     a = mat[i]
-    scan = hit.shape[0] == x.shape[0]
     fx = fy = fz = tx = ty = tz = 0.0
     for k in range(wrowptr[i], wrowptr[i + 1]):
         delta, enx, eny, enz, vwx, vwy, vwz, wwz, wm = wall_geometry(
@@ -167,12 +166,9 @@ def wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowpt
 def wall_forces(x, v, w, r, m, mat, planes, cylinders, ptab, rolling, dt, wrowptr, wnbr,
                 whist, f, t):
     """Add plane and cylinder forces to f, t (rows of the wall list; one thread per row)."""
-    none1 = np.zeros(0)
-    none2 = np.zeros((0, 0))
     for i in prange(x.shape[0]):
         if wrowptr[i + 1] == wrowptr[i]:
             continue
         fx, fy, fz, tx, ty, tz = wall_row(i, x, v, w, r, m, mat, planes, cylinders, ptab,
-                                          rolling, dt, wrowptr, wnbr, whist, none1, none2,
-                                          none1)
+                                          rolling, dt, wrowptr, wnbr, whist, False, r, f, r)
         add_row(f, t, i, fx, fy, fz, tx, ty, tz)

@@ -318,7 +318,7 @@ def test_tool_scan_passes_over_only_candidates_that_cannot_touch():
 @pytest.mark.parametrize("nblocks", [1, 3])
 def test_collision_scan_in_the_force_pass_equals_the_standalone_scan(nblocks):
     # the rule's per-step collision scan run inside the half-list force pass
-    # (kernels.forces.block_forces) gives the hit ratios of the standalone scan
+    # (kernels.forces.contact_forces_scan) gives the hit ratios of the standalone scan
     # (kernels.crush.scan_contacts) bit for bit - on one block and on three (the ratios of
     # partners in other blocks go through the ghost maxima) - while a falling lattice lands:
     # the floor and the pairs give new contacts at many steps
@@ -339,11 +339,17 @@ def test_collision_scan_in_the_force_pass_equals_the_standalone_scan(nblocks):
         bounds, goff = kf.plan_blocks(sim.rowptr, sim.nbr, nblocks)
         ng = int(goff[-1])
         fused, alone = np.zeros(n), np.zeros(n)
-        kf.contact_forces(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr,
-                          sim.hist.copy(), sim.touch.copy(), sim.planes, sim.cylinders,
-                          sim.wrowptr, sim.wnbr, sim.whist.copy(), sim.ptab, sim._rolling_code,
-                          sim.dt, bounds, goff, np.zeros((ng, 3)), np.zeros((ng, 3)),
-                          np.zeros((n, 3)), np.zeros((n, 3)), fc, ereal, fused, np.zeros(ng))
+        forces = []
+        for kern, scan in ((kf.contact_forces, ()),
+                           (kf.contact_forces_scan, (fc, ereal, fused, np.zeros(ng)))):
+            f, t = np.zeros((n, 3)), np.zeros((n, 3))
+            kern(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr,
+                 sim.hist.copy(), sim.touch.copy(), sim.planes, sim.cylinders, sim.wrowptr,
+                 sim.wnbr, sim.whist.copy(), sim.ptab, sim._rolling_code, sim.dt, bounds, goff,
+                 np.zeros((ng, 3)), np.zeros((ng, 3)), f, t, *scan)
+            forces.append((f, t))
+        np.testing.assert_array_equal(forces[0][0], forces[1][0])     # the scan changes no
+        np.testing.assert_array_equal(forces[0][1], forces[1][1])     # force
         kcr.scan_contacts(sim.x, sim.v, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr, sim.planes,
                           sim.cylinders, sim.wrowptr, sim.wnbr, sim.ptab, ereal, fc, sim.dt,
                           alone, alone, alone, np.zeros(0, np.uint8), np.zeros(0, np.int64))

@@ -40,8 +40,7 @@ def _args(sim, state, bounds, goff):
     return (state["x"], state["v"], state["w"], sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr,
             state["hist"], state["touch"], sim.planes, sim.cylinders, sim.wrowptr, sim.wnbr,
             state["whist"], sim.ptab, sim._rolling_code, sim.dt, bounds, goff,
-            np.zeros((ng, 3)), np.zeros((ng, 3)), state["f"], state["t"], np.zeros(0),
-            np.zeros((0, 0)), np.zeros(0), np.zeros(ng))
+            np.zeros((ng, 3)), np.zeros((ng, 3)), state["f"], state["t"])
 
 
 def _copy(sim):

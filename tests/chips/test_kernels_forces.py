@@ -48,8 +48,7 @@ def _forces(s, ptab, half, rolling="off", dt=1e-7, threads=1):
                           np.zeros((0, PL_COLS)), np.zeros((0, CY_COLS)),
                           np.zeros(n + 1, np.int64), np.zeros(0, np.int32),
                           np.zeros((0, kc.N_HIST)), ptab, code, dt, bounds, goff,
-                          np.zeros((ng, 3)), np.zeros((ng, 3)), f, t, np.zeros(0),
-                          np.zeros((0, 0)), np.zeros(0), np.zeros(ng))
+                          np.zeros((ng, 3)), np.zeros((ng, 3)), f, t)
     else:
         kc.pair_forces_full(*a, rp, nb, hist, ptab, code, dt, f, t)
     fo = np.empty_like(f)
