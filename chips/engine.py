@@ -448,18 +448,25 @@ class Simulation:
         c0 = time.process_time()
         t_last = t0
         pending = False
+        k_end = self.step_count + nsteps
+
+        def next_sync(k):       # the first step after k that ends on an observer's multiple
+            return min([k_end] + [(k // iv + 1) * iv for iv in ivs])
+        k_sync = next_sync(self.step_count)
         for s in range(nsteps):
             k = self.step_count + 1
-            sync = s == nsteps - 1 or any(k % iv == 0 for iv in ivs)
+            sync = k == k_sync
             self._step(fused_first=pending, sync=sync)
             pending = not sync
-            if k % wd.interval == 0 or s == nsteps - 1:
-                self.check_energy()
-            for o, iv in every:
-                if k % iv == 0:
-                    o(self)
-            if self.stop_requested:
-                break
+            if sync:            # observers and the watchdog run on synchronised steps only
+                k_sync = next_sync(k)
+                if k % wd.interval == 0 or k == k_end:
+                    self.check_energy()
+                for o, iv in every:
+                    if k % iv == 0:
+                        o(self)
+                if self.stop_requested:
+                    break
             if progress is not None:
                 now = time.perf_counter()
                 if now - t_last > 0.1 or s == nsteps - 1:
