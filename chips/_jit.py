@@ -12,6 +12,7 @@ Setting NUMBA_DISABLE_JIT=1 runs every kernel as plain Python (slow, for debuggi
 from __future__ import annotations
 
 import os
+import types
 from pathlib import Path
 
 os.environ.setdefault("NUMBA_THREADING_LAYER", "omp")
@@ -49,6 +50,27 @@ pjit_strict = jit(CACHE_FOLDER, parallel=True, **{**_OPTS, "fastmath": STRICT_FA
 #: kernel whose own flags allow reassociation: `kernels.forces.step_forces`)
 njit_strict = jit(CACHE_FOLDER, **{**_OPTS, "fastmath": STRICT_FASTMATH})
 prange = numba.prange
+
+#: the serial twin's options: no reference counting (a twin never allocates; numba's serial
+#: build increfs the arrays handed to inlined helpers inside the loops, which made the pair
+#: pass 1.7x slower than its parallel build on one thread - docs/performance.md, session 12)
+_SERIAL_OPTS = {**_OPTS, "_nrt": False}
+
+
+def pjit_twin(fn):
+    """`pjit`, plus `.serial`: the same source compiled without `parallel` and without
+    reference counting (`_SERIAL_OPTS`), for a call that would run on one thread anyway - it
+    skips the OpenMP region's start and join (~2-3 us a call on one thread). Bit-identical to
+    the parallel build for the kernels it is used on (checked: the box_settle and transport
+    runs, docs/performance.md); a twin's source must not allocate."""
+    par = pjit(fn)
+    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
+                              fn.__defaults__, fn.__closure__)
+    twin.__qualname__ = fn.__qualname__ + "_serial"     # its own cache files
+    twin.__module__ = fn.__module__
+    twin.__doc__ = fn.__doc__
+    par.serial = jit(CACHE_FOLDER, **_SERIAL_OPTS)(twin)
+    return par
 
 JIT_DISABLED = bool(numba.config.DISABLE_JIT)
 

@@ -393,6 +393,8 @@ class Simulation:
             h = self.collision_hook
             kern, scan = (kf.contact_forces, ()) if h is None else \
                 (kf.contact_forces_scan, (*h.collision_arrays(self), self.gh))
+            if self.bounds.size == 2:       # one block: the serial build, no parallel region
+                kern = kern.serial
             kern(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
                  self.hist, self.touch, self.planes, self.cylinders, self.wrowptr, self.wnbr,
                  self.whist, self.ptab, self._rolling_code, self.dt, self.bounds, self.goff,

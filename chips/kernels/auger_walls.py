@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit, pjit, prange
+from .._jit import njit, pjit_twin, prange
 from . import auger as A
 from .contact import N_HIST, clear_history, sphere_contact
 
@@ -63,7 +63,7 @@ SKIP_MARGIN = 1e-9
 SKIP_COLS = 4      #: skip row: tool-frame centre p0 (3) and the clearance gap (< 0: test fully)
 
 
-@pjit
+@pjit_twin
 def auger_forces(x, v, w, r, m, mat, cand, ahist, scratch, skip, g, phi, ztool, omega,
                  omega_roll, zdot, wmat, ptab, rolling, dt, f, t):
     """Add the auger's contact forces on the candidate spheres to f, t. The rolling model

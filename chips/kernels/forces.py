@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit_inline, pjit, prange
+from .._jit import njit_inline, pjit, pjit_twin, prange
 from .contact import add_row, add_to_i, pair_contact
 from .crush_law import pair_hits
 from .integrate import kick_kick_drift_rows
@@ -146,7 +146,7 @@ def _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowp
     add_ghosts(bounds, goff, gf, gt, f, t, scan, hit, gh)
 
 
-@pjit
+@pjit_twin
 def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
                    wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t):
     """Overwrite f, t with all pair and static-wall contact forces and torques.
@@ -156,7 +156,7 @@ def contact_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinde
           ptab, rolling, dt, bounds, goff, gf, gt, f, t, False, r, gf, r, r)
 
 
-@pjit
+@pjit_twin
 def contact_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                         wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
                         ereal, hit, gh):

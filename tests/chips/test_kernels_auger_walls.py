@@ -135,7 +135,8 @@ def test_skipping_free_candidates_gives_the_full_test_forces_bit_for_bit():
     """The skip rows (auger_walls docstring) only pass over spheres that cannot touch: spheres
     on straight lines through the flute - some of them into the flight, shaft or tip - while the
     tool turns and vibrates give the same forces at every step whether the rows are carried from
-    step to step or reset (every candidate fully tested); and the short path was really taken."""
+    step to step or reset (every candidate fully tested), and the kernel's serial twin
+    (`chips._jit.pjit_twin`) the same bits; and the short path was really taken."""
     rng = np.random.default_rng(5)
     geom = AugerGeometry()
     g = pack_auger(geom)
@@ -163,16 +164,20 @@ def test_skipping_free_candidates_gives_the_full_test_forces_bit_for_bit():
         free = kept[:, 3] > 0
         skipped += int(np.sum(free & (np.sum((p - kept[:, :3]) ** 2, 1) < kept[:, 3] ** 2)))
         out = []
-        for skip, hist in ((kept, h_kept), (new_skip(n), h_full)):
+        h_twin = h_full.copy()
+        for kern, skip, hist in ((kaw.auger_forces, kept, h_kept),
+                                 (kaw.auger_forces, new_skip(n), h_full),
+                                 (kaw.auger_forces.serial, new_skip(n), h_twin)):
             f, t = np.zeros((n, 3)), np.zeros((n, 3))
-            kaw.auger_forces(x, vel, zero, rad, m, np.zeros(n, np.int32), cand, hist,
-                             np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), skip,
-                             g, phi, zt, omega, omega, zdot, 1, TAB, ROLLING_CODES["epsd2"], dt,
-                             f, t)
+            kern(x, vel, zero, rad, m, np.zeros(n, np.int32), cand, hist,
+                 np.zeros((n, KA.MAX_AUGER_CONTACTS, KA.AUGER_CONTACT_COLS)), skip, g, phi, zt,
+                 omega, omega, zdot, 1, TAB, ROLLING_CODES["epsd2"], dt, f, t)
             out.append((f, t))
-        np.testing.assert_array_equal(out[0][0], out[1][0])
-        np.testing.assert_array_equal(out[0][1], out[1][1])
+        for k in (1, 2):        # carried rows = reset rows; the serial twin = the parallel build
+            np.testing.assert_array_equal(out[0][0], out[k][0])
+            np.testing.assert_array_equal(out[0][1], out[k][1])
         np.testing.assert_array_equal(h_kept, h_full)
+        np.testing.assert_array_equal(h_twin, h_full)
         touched += int(np.sum(np.any(out[1][0] != 0, axis=1)))
         for q in np.flatnonzero(kept[:, 3] > 0):       # a free row holds the exact clearance
             d = KA.auger_distance(*kept[q, :3], g)[0]

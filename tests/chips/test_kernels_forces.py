@@ -134,3 +134,31 @@ def test_sliding_pair_torque_is_the_lever_of_the_tangential_force():
     assert np.linalg.norm(ft) > 0
     np.testing.assert_allclose(t[0], -r1 * np.cross(en, ft), rtol=1e-10)
     np.testing.assert_allclose(t[1], -r2 * np.cross(en, ft), rtol=1e-10)
+
+
+@pytest.mark.parametrize("nblocks", [1, 3])
+def test_serial_twin_of_the_pass_gives_the_parallel_builds_bits(nblocks):
+    # chips._jit.pjit_twin: the engine runs the serial build of the pass on one block; it must
+    # give the parallel build's forces, torques and histories bit for bit (a bed that touches:
+    # pairs, walls, rolling springs)
+    import chips
+    from chips.params import BoxSettle
+    from chips.scenes import box_settle as bs
+    sim = bs.simulation(chips.Params(scene="box_settle", threads=1, box_settle=BoxSettle(
+        nx=8, ny=8, nz=4, n_settle=1, n_dense=0)))[0]
+    sim.run(10000)
+    assert np.count_nonzero(sim.touch) > 20
+    bounds, goff = kf.plan_blocks(sim.rowptr, sim.nbr, nblocks)
+    ng = int(goff[-1])
+    out = []
+    for kern in (kf.contact_forces, kf.contact_forces.serial):
+        st = [sim.hist.copy(), sim.touch.copy(), sim.whist.copy(), np.zeros((sim.n, 3)),
+              np.zeros((sim.n, 3))]
+        kern(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, sim.rowptr, sim.nbr, st[0], st[1],
+             sim.planes, sim.cylinders, sim.wrowptr, sim.wnbr, st[2], sim.ptab,
+             sim._rolling_code, sim.dt, bounds, goff, np.zeros((ng, 3)), np.zeros((ng, 3)),
+             st[3], st[4])
+        out.append(st)
+    for a, b in zip(*out):
+        np.testing.assert_array_equal(a, b)
+    assert np.any(out[0][3] != 0.0)
