@@ -219,7 +219,9 @@ def step_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylin
                      gh, inv_m, inv_i, g0, g1, g2, x0, lim2, sync, part, ts, spin, max_waits,
                      out):
     """`step_forces` with a crushing rule's per-step collision scan in its force pass
-    (`contact_forces_scan`; the same loop with the scan compiled in)."""
+    (`contact_forces_scan`; the same loop with the scan compiled in - written twice because an
+    inlined helper holding the prange loop does not compile: numba refuses "calling a closure
+    with *args" for it)."""
     nb = bounds.shape[0] - 1
     sync[0] = 0
     sync[1] = 0
