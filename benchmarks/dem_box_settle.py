@@ -145,7 +145,12 @@ def main(argv=None):
         pass
     print(f"box_settle N = {n}, steps {a.settle} + {a.dense}, rolling {a.rolling}; "
           f"nproc {os.cpu_count()}, CPU {cpu}; {time.strftime('%Y-%m-%d %H:%M:%S')}")
-    run_ours(4, 4, 2, 10, 10, 1, a.rolling)  # JIT warm-up (cached compile)
+    # JIT warm-up at every thread count asked: kernels used only on two threads (the
+    # one-region step; the parallel builds where one thread runs serial twins) would otherwise
+    # compile inside the first timed settle phase on a fresh cache (2-thread settle 0.33x
+    # LIGGGHTS in such a run, 2026-12-25 12:50, against 1.5-1.9x warm)
+    for th in sorted({int(t) for t in a.threads.split(",")}):
+        run_ours(4, 4, 2, 10, 10, th, a.rolling)
     table = []
     for th in [int(t) for t in a.threads.split(",")]:
         ours, lig = [], []
