@@ -77,10 +77,9 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
     surface bits `touch` per sphere (TOUCH_STATIC / TOUCH_MOVING); with an empty `parent`
     (size 0) only the hit ratios of the contacts that began within this step (the per-step
     collision scan: it skips every other contact after its overlap and normal speed)."""
-    full = parent.shape[0] > 0
     n = x.shape[0]
     npl = planes.shape[0]
-    if not full:
+    if parent.shape[0] == 0:        # the per-step collision scan (crush_law.pair_hits, wall_hit)
         for i in range(n):
             for k in range(rowptr[i], rowptr[i + 1]):
                 j = nbr[k]
@@ -111,8 +110,6 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
             vn = ((v[i, 0] - v[j, 0]) * dx + (v[i, 1] - v[j, 1]) * dy
                   + (v[i, 2] - v[j, 2]) * dz) / d
             new = _new(delta, vn, dt)
-            if not (full or new):
-                continue
             r_eff = r[i] * r[j] / (r[i] + r[j])
             m_eff = m[i] * m[j] / (m[i] + m[j])
             a = mat[i]
@@ -122,11 +119,9 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
                 pq, lq, hq = _pinch_load_hit(delta, vn, r_eff, m_eff, ereal[a, b], ptab[a, b, 0],
                                              fc[p], new)
                 hit[p] = max(hit[p], hq)
-                if full:
-                    pinch[p] = max(pinch[p], pq)
-                    load[p] = max(load[p], lq)
-            if full:
-                _union(parent, i, j)
+                pinch[p] = max(pinch[p], pq)
+                load[p] = max(load[p], lq)
+            _union(parent, i, j)
         for k in range(wrowptr[i], wrowptr[i + 1]):
             wi = wnbr[k]
             delta, enx, eny, enz, vwx, vwy, vwz, wwz, wm = wall_geometry(
@@ -135,14 +130,10 @@ def scan_contacts(x, v, r, m, mat, rowptr, nbr, planes, cylinders, wrowptr, wnbr
                 continue
             vn = (v[i, 0] - vwx) * enx + (v[i, 1] - vwy) * eny + (v[i, 2] - vwz) * enz
             new = _new(delta, vn, dt)
-            if not (full or new):
-                continue
             a = mat[i]
             pq, lq, hq = _pinch_load_hit(delta, vn, r[i], m[i], ereal[a, wm], ptab[a, wm, 0],
                                          fc[i], new)
             hit[i] = max(hit[i], hq)
-            if not full:
-                continue
             pinch[i] = max(pinch[i], pq)
             load[i] = max(load[i], lq)
             if wi < npl:
