@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _jit
 from . import auger as A
 from .kernels import auger as KA
 from .kernels import auger_walls as ka
@@ -71,7 +70,8 @@ class AugerWall:
     def contact_forces(self, sim, f, t):
         """Add the auger's contact forces on the candidates to f, t (the analytic surface;
         `chips.mesh_wall.MeshAugerWall` overrides this with the triangle mesh)."""
-        kern = ka.auger_forces if _jit.num_threads() > 1 else ka.auger_forces.serial
+        # one block (one thread): the serial build, as the engine's pair pass
+        kern = ka.auger_forces.serial if sim.bounds.size == 2 else ka.auger_forces
         kern(sim.x, sim.v, sim.w, sim.r, sim.m, sim.mat, self.cand, self.ahist, self.scratch,
              self.skip, self.g, self.phi, self.ztool, self.omega, self.omega_roll, self.zdot,
              self.material, sim.ptab, sim._rolling_code, sim.dt, f, t)
