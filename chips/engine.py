@@ -307,10 +307,11 @@ class Simulation:
 
     def _first_half_and_forces(self) -> bool:
         """Phases 1 (fused with the pending second half) and 3 + 4 in one parallel region
-        (`kernels.forces.step_forces`, or `step_forces_scan` with a collision hook). Returns False if the forces are still to be computed:
-        a rebuild is due (the drift is done either way), or fewer threads run than there are
-        blocks (nothing was done: the ordinary phases follow), or the barrier failed (then the
-        one-region step is switched off for this simulation, with a warning)."""
+        (`kernels.forces.step_forces`, or `step_forces_scan` with a collision hook). Returns
+        False if the forces are still to be computed: a rebuild is due (the drift is done
+        either way), or fewer threads run than there are blocks (nothing was done: the ordinary
+        phases follow), or the barrier failed (then the one-region step is switched off for
+        this simulation, with a warning)."""
         if _jit.num_threads() < self.bounds.size - 1:
             self._integrate_first(True)
             return False
