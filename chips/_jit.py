@@ -42,35 +42,46 @@ njit = jit(CACHE_FOLDER, **_OPTS)
 njit_inline = jit(CACHE_FOLDER, inline="always", **_OPTS)
 #: parallel kernel decorator (uses numba.prange)
 pjit = jit(CACHE_FOLDER, parallel=True, **_OPTS)
-#: parallel kernel whose floating-point results must not depend on how the code is split
-#: (fastmath without reassociation; fused multiply-add contraction is still allowed)
-STRICT_FASTMATH = {"nnan", "ninf", "nsz", "arcp", "contract", "afn"}
-pjit_strict = jit(CACHE_FOLDER, parallel=True, **{**_OPTS, "fastmath": STRICT_FASTMATH})
+#: parallel kernel whose floating-point results must not depend on how it is compiled or split:
+#: fastmath without reassociation and without contraction into fused multiply-adds. With
+#: `contract` LLVM fused different products in the parallel, serial and inlined builds of one
+#: source (one ulp apart in w; docs/performance.md, session 13); without it every build rounds
+#: each operation as written, so fused == unfused kicks and serial twin == parallel build
+STRICT_FASTMATH = {"nnan", "ninf", "nsz", "arcp", "afn"}
+_STRICT_OPTS = {**_OPTS, "fastmath": STRICT_FASTMATH}
+pjit_strict = jit(CACHE_FOLDER, parallel=True, **_STRICT_OPTS)
 #: serial kernel with pjit_strict's floating-point flags (called once per block from a parallel
 #: kernel whose own flags allow reassociation: `kernels.forces.step_forces`)
-njit_strict = jit(CACHE_FOLDER, **{**_OPTS, "fastmath": STRICT_FASTMATH})
+njit_strict = jit(CACHE_FOLDER, **_STRICT_OPTS)
 prange = numba.prange
 
-#: the serial twin's options: no reference counting (a twin never allocates; numba's serial
-#: build increfs the arrays handed to inlined helpers inside the loops, which made the pair
-#: pass 1.7x slower than its parallel build on one thread - docs/performance.md, session 12)
-_SERIAL_OPTS = {**_OPTS, "_nrt": False}
+
+def _twin(opts):
+    """A parallel decorator with `opts` whose kernel carries `.serial` (`pjit_twin`): the
+    serial build has no reference counting (a twin never allocates; numba's serial build
+    increfs the arrays handed to inlined helpers inside the loops, which made the pair pass
+    1.7x slower than its parallel build on one thread - docs/performance.md, session 12)."""
+    def decorate(fn):
+        par = jit(CACHE_FOLDER, parallel=True, **opts)(fn)
+        twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
+                                  fn.__defaults__, fn.__closure__)
+        twin.__qualname__ = fn.__qualname__ + "_serial"     # its own cache files
+        twin.__module__ = fn.__module__
+        twin.__doc__ = fn.__doc__
+        par.serial = jit(CACHE_FOLDER, **{**opts, "_nrt": False})(twin)
+        return par
+    return decorate
 
 
-def pjit_twin(fn):
-    """`pjit`, plus `.serial`: the same source compiled without `parallel` and without
-    reference counting (`_SERIAL_OPTS`), for a call that would run on one thread anyway - it
-    skips the OpenMP region's start and join (~2-3 us a call on one thread). Bit-identical to
-    the parallel build for the kernels it is used on (checked: the box_settle and transport
-    runs, docs/performance.md); a twin's source must not allocate."""
-    par = pjit(fn)
-    twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
-                              fn.__defaults__, fn.__closure__)
-    twin.__qualname__ = fn.__qualname__ + "_serial"     # its own cache files
-    twin.__module__ = fn.__module__
-    twin.__doc__ = fn.__doc__
-    par.serial = jit(CACHE_FOLDER, **_SERIAL_OPTS)(twin)
-    return par
+#: `pjit`, plus `.serial`: the same source compiled without `parallel` and without reference
+#: counting (`_twin`), for a call that would run on one thread anyway - it skips the
+#: OpenMP region's start and join (~2-3 us a call on one thread). Bit-identical to the parallel
+#: build for the kernels it is used on (checked: the box_settle and transport runs, tests of
+#: each twin; docs/performance.md); a twin's source must not allocate.
+pjit_twin = _twin(_OPTS)
+#: `pjit_strict` with a `.serial` twin (the integrate kernels): bit-identical by construction
+#: (no reassociation, no contraction)
+pjit_strict_twin = _twin(_STRICT_OPTS)
 
 JIT_DISABLED = bool(numba.config.DISABLE_JIT)
 

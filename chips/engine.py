@@ -280,6 +280,7 @@ class Simulation:
         self.gt = np.zeros((ng, 3))
         self.gh = np.zeros(ng)
         self._part = np.zeros(self.bounds.size - 1)
+        self._ipart = np.zeros(ki.N_CHUNKS)     # the integrate kernels' reduction scratch
 
     #: the one-region step (`kernels.forces.step_forces`) is used by this engine class; a
     #: fidelity that integrates other bodies (`chips.clump_engine`) sets it False
@@ -374,8 +375,10 @@ class Simulation:
         """Phase 1: kick + drift (fused with the pending second half of the last step)."""
         g = self.gravity
         integ = ki.second_then_first if pending else ki.first_half
+        if self.bounds.size == 2:           # one block: the serial twin (the same bits)
+            integ = integ.serial
         integ(self.x, self.v, self.w, self.f, self.t, self.inv_m, self.inv_i,
-              g[0], g[1], g[2], self.dt, self.x0, self._disp)
+              g[0], g[1], g[2], self.dt, self.x0, self._ipart, self._disp)
 
     def _displacement2(self) -> float:
         """Phase 2's criterion: the largest squared displacement since the last build."""
@@ -384,8 +387,8 @@ class Simulation:
     def _integrate_second(self):
         """Phase 8: kick with the new forces."""
         g = self.gravity
-        ki.second_half(self.v, self.w, self.f, self.t, self.inv_m, self.inv_i,
-                       g[0], g[1], g[2], self.dt)
+        kern = ki.second_half.serial if self.bounds.size == 2 else ki.second_half
+        kern(self.v, self.w, self.f, self.t, self.inv_m, self.inv_i, g[0], g[1], g[2], self.dt)
 
     def _pair_and_wall_forces(self):
         """Phases 3 + 4: pair forces, then wall forces, into self.f / self.t (they are

@@ -7,26 +7,37 @@ Allen & Tildesley 1987 s3.2):
 
 with I = 2/5 m r^2 for a solid sphere. Second order in dt; symplectic for conservative forces,
 so an elastic system's energy error stays bounded and falls as dt^2 (tests/chips/test_energy.py).
-The kernels use fastmath without reassociation (`pjit_strict`), so splitting or fusing the
-kicks (`second_then_first`) gives the same bits - needed for restart == continuous.
+The kernels use fastmath without reassociation and without fused multiply-adds (`pjit_strict`),
+so splitting or fusing the kicks (`second_then_first`) gives the same bits - needed for restart ==
+continuous - and so do the serial twins (`.serial`, one thread) and the per-block rows of the
+one-region step (`kick_kick_drift_rows`). The reductions go through `part`, a scratch array of
+N_CHUNKS the caller owns (a serial twin must not allocate).
 Orientations of spheres are not needed (isotropic); clumps will add quaternions.
 """
 from __future__ import annotations
 
-import numpy as np
-
-from .._jit import njit, njit_strict, pjit_strict, prange
+from .._jit import njit, njit_strict, pjit_strict_twin, prange
 
 N_CHUNKS = 16  # fixed chunking of reductions: deterministic for any thread count
 
 
-@pjit_strict
-def first_half(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_disp2):
+@njit
+def _largest(a):
+    """max of a 1-d array as a loop (`ndarray.max` goes through an iterator that allocates,
+    which a serial twin compiled without reference counting refuses)."""
+    best = a[0]
+    for k in range(1, a.shape[0]):
+        if a[k] > best:
+            best = a[k]
+    return best
+
+
+@pjit_strict_twin
+def first_half(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, part, out_max_disp2):
     """Kick + drift; out_max_disp2[0] = max_i |x_i - x0_i|^2 (x0 = positions at the last
-    neighbour build)."""
+    neighbour build; part: scratch of N_CHUNKS)."""
     n = x.shape[0]
     h = 0.5 * dt
-    part = np.zeros(N_CHUNKS)
     size = (n + N_CHUNKS - 1) // N_CHUNKS
     for c in prange(N_CHUNKS):
         best = 0.0
@@ -52,10 +63,10 @@ def first_half(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_disp2):
             if dd > best:
                 best = dd
         part[c] = best
-    out_max_disp2[0] = part.max()
+    out_max_disp2[0] = _largest(part)
 
 
-@pjit_strict
+@pjit_strict_twin
 def second_half(v, w, f, t, inv_m, inv_i, g0, g1, g2, dt):
     """Kick with the new forces."""
     n = v.shape[0]
@@ -82,17 +93,14 @@ def kinetic_energy(v, w, m, inertia):
     return 0.5 * et, 0.5 * er
 
 
-@pjit_strict
-def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_disp2):
+@pjit_strict_twin
+def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, part, out_max_disp2):
     """`second_half` of one step fused with `first_half` of the next (one pass over memory).
     The two half kicks are applied one after the other, as in the unfused pair of kernels, so
-    the result is the same to the bit (the integrate kernels do not allow reassociation).
-    It stays a kernel of its own: one kernel with a `pending` flag for both was tried and
-    changed the last bits of v and w of the unfused path (the compiler contracts the kick into
-    fused multiply-adds differently), so the fast preset's K_re moved."""
+    the result is the same to the bit (the integrate kernels allow neither reassociation nor
+    contraction)."""
     n = x.shape[0]
     h = 0.5 * dt
-    part = np.zeros(N_CHUNKS)
     size = (n + N_CHUNKS - 1) // N_CHUNKS
     for c in prange(N_CHUNKS):
         best = 0.0
@@ -127,16 +135,14 @@ def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, out_max_d
             if dd > best:
                 best = dd
         part[c] = best
-    out_max_disp2[0] = part.max()
+    out_max_disp2[0] = _largest(part)
 
 
 @njit_strict
 def kick_kick_drift_rows(lo, hi, x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0):
     """`second_then_first` for the rows lo..hi-1 (one block of the one-region step,
     `kernels.forces.step_forces`); returns their max |x_i - x0_i|^2. Same formulas in the same
-    order; compiled as a serial function LLVM contracts four more products into fused
-    multiply-adds than in the parallel kernel (the x86 code of both, docs/performance.md), so the
-    two agree to the last bit only until the first contact force, then to round-off."""
+    order and the same floating-point flags, so the same bits."""
     h = 0.5 * dt
     best = 0.0
     for i in range(lo, hi):

@@ -149,18 +149,17 @@ def test_the_one_region_step_is_used_where_it_can_be(monkeypatch):
 
 
 @two_threads
-def test_one_region_and_two_region_runs_agree_to_round_off(monkeypatch):
-    """The two builds differ by the fused multiply-adds of the kick (integrate.py): identical
-    while the lattice falls, then apart by round-off that the contacts amplify (measured on the
-    development machine: 1e-17 of the largest coordinate and 5e-15 of the largest speed after
-    the ~3,000 contact steps of this bed; 3e-15 / 1e-12 by 12,000 steps). The bounds leave a
-    factor ~100 for other machines; a wrong force or kick would be off by far more."""
+def test_one_region_and_two_region_runs_agree_to_the_bit(monkeypatch):
+    """The one-region step runs the same per-row formulas as the two-region step (the kick of
+    `integrate.kick_kick_drift_rows` = `second_then_first`: neither reassociates nor fuses
+    multiply-adds; the same contact functions in the force pass), so after ~3,000 contact
+    steps of this bed the two runs agree in every bit. (Until session 13 the kick kernels
+    allowed fused multiply-adds and the runs were 1e-17 of the coordinates apart.)"""
     a = _bed(threads=2)
     monkeypatch.setenv("RPUD_FUSED_STEP", "0")
     b = _bed(threads=2)
     assert a._fused and not b._fused
     assert a.step_count == b.step_count
-    scale = np.abs(b.x).max()
-    assert np.abs(a.by_id("x") - b.by_id("x")).max() <= 1e-13 * scale
-    vs = np.abs(b.v).max()
-    assert vs > 0 and np.abs(a.by_id("v") - b.by_id("v")).max() <= 1e-11 * vs
+    assert np.abs(b.v).max() > 0.0
+    for k in ("x", "v", "w"):
+        assert np.array_equal(a.by_id(k), b.by_id(k)), k

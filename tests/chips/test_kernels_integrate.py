@@ -22,7 +22,7 @@ def _arrays(n, m=2.0e-6, inertia=3.0e-14):
 def _first(a, dt, fused=False, g=G):
     k = ki.second_then_first if fused else ki.first_half
     k(a["x"], a["v"], a["w"], a["f"], a["t"], a["inv_m"], a["inv_i"], g[0], g[1], g[2], dt,
-      a["x0"], a["disp"])
+      a["x0"], np.zeros(ki.N_CHUNKS), a["disp"])
 
 
 def _second(a, dt, g=G):
@@ -70,6 +70,58 @@ def test_fused_equals_split_to_the_bit():
     _second(a, 1e-5)
     for k in ("x", "v", "w"):
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def _random_rows(n, seed):
+    """Rows of every scale the kernels meet (forces from 1e-9 to 1e-3 N, speeds to 1 m/s)."""
+    rng = np.random.default_rng(seed)
+    a = _arrays(n)
+    a["x"][:] = rng.uniform(-1e-2, 1e-2, (n, 3))
+    a["x0"][:] = a["x"] + rng.normal(0.0, 1e-5, (n, 3))
+    a["v"][:] = rng.normal(0.0, 0.3, (n, 3))
+    a["w"][:] = rng.normal(0.0, 100.0, (n, 3))
+    a["f"][:] = rng.normal(0.0, 1.0, (n, 3)) * 10.0 ** rng.uniform(-9, -3, (n, 1))
+    a["t"][:] = rng.normal(0.0, 1.0, (n, 3)) * 10.0 ** rng.uniform(-14, -8, (n, 1))
+    a["inv_m"][:] = 1.0 / rng.uniform(1e-9, 1e-6, n)
+    a["inv_i"][:] = 1.0 / rng.uniform(1e-17, 1e-13, n)
+    return a
+
+
+def _copy(a):
+    return {k: v.copy() for k, v in a.items()}
+
+
+@pytest.mark.parametrize("name", ["first_half", "second_then_first", "second_half"])
+def test_serial_twins_equal_the_parallel_builds_to_the_bit(name):
+    """The one-thread engine runs the serial builds (`.serial`); both builds allow neither
+    reassociation nor fused multiply-adds, so they round alike (with contraction allowed the
+    serial build of second_then_first was one ulp off in w on such rows)."""
+    a = _random_rows(999, 3)
+    par, ser = _copy(a), _copy(a)
+    kern = getattr(ki, name)
+    for k, d in ((kern, par), (kern.serial, ser)):
+        if name == "second_half":
+            k(d["v"], d["w"], d["f"], d["t"], d["inv_m"], d["inv_i"], *G, 1e-6)
+        else:
+            k(d["x"], d["v"], d["w"], d["f"], d["t"], d["inv_m"], d["inv_i"], *G, 1e-6, d["x0"],
+              np.zeros(ki.N_CHUNKS), d["disp"])
+    for k in ("x", "v", "w", "disp"):
+        np.testing.assert_array_equal(par[k], ser[k])
+    assert not np.array_equal(par["v"], a["v"]) and not np.array_equal(par["w"], a["w"])
+
+
+def test_block_rows_equal_the_fused_kernel_to_the_bit():
+    """`kick_kick_drift_rows` (the one-region step's blocks) = `second_then_first`, row blocks
+    in any split, and its return value is the blocks' largest squared displacement."""
+    a = _random_rows(999, 4)
+    ref, got = _copy(a), _copy(a)
+    _first(ref, 1e-6, fused=True)
+    d2 = [ki.kick_kick_drift_rows(lo, hi, got["x"], got["v"], got["w"], got["f"], got["t"],
+                                  got["inv_m"], got["inv_i"], *G, 1e-6, got["x0"])
+          for lo, hi in ((0, 400), (400, 401), (401, 999))]
+    for k in ("x", "v", "w"):
+        np.testing.assert_array_equal(ref[k], got[k])
+    assert max(d2) == ref["disp"][0] > 0.0
 
 
 def _spring(a, k, rest):
