@@ -53,6 +53,10 @@ pjit_strict = jit(CACHE_FOLDER, parallel=True, **_STRICT_OPTS)
 #: serial kernel with pjit_strict's floating-point flags (called once per block from a parallel
 #: kernel whose own flags allow reassociation: `kernels.forces.step_forces`)
 njit_strict = jit(CACHE_FOLDER, **_STRICT_OPTS)
+#: serial kernel that rounds as plain numpy code does (no fastmath: IEEE operations as written;
+#: the observers that replaced numpy code whose figures the summaries report,
+#: `kernels.observe`)
+njit_ieee = jit(CACHE_FOLDER, **{**_OPTS, "fastmath": False})
 prange = numba.prange
 
 

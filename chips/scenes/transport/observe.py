@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from ...kernels import observe as ko
+
 
 class Sampler:
     """Observer: every `interval` steps the bodies (chips: spheres, or clumps by their centre of
@@ -136,12 +138,9 @@ class Sampler:
 
 
 def fastest(v, live) -> tuple[float, int]:
-    """(speed, index) of the fastest live sphere (0, -1 if none is live)."""
-    if not np.any(live):
-        return 0.0, -1
-    s = np.where(live, np.sqrt(np.sum(np.asarray(v) ** 2, axis=1)), -1.0)
-    k = int(np.argmax(s))
-    return float(s[k]), k
+    """(speed, index) of the fastest live sphere (0, -1 if none is live; `kernels.observe`)."""
+    s, k = ko.fastest(np.ascontiguousarray(v), np.ascontiguousarray(live, dtype=np.bool_))
+    return float(s), int(k)
 
 
 class SpeedMonitor:
@@ -190,22 +189,11 @@ def overlap_ratios(x, r, rowptr, nbr, live, r_hole, z_wall=(-math.inf, math.inf)
     exit's parking, touches no wall), and with what (0 chip, 1 bottom, 2 wall); 0 for spheres
     not `live`."""
     n = r.size
-    q = np.zeros(n)
-    what = np.zeros(n, dtype=np.int8)
-    rows = np.repeat(np.arange(n), np.diff(rowptr))
-    if rows.size:
-        cols = np.asarray(nbr, dtype=np.int64)
-        d = np.sqrt(np.sum((x[rows] - x[cols]) ** 2, axis=1))
-        delta = np.where(live[rows] & live[cols], r[rows] + r[cols] - d, 0.0)
-        np.maximum.at(q, rows, delta / r[rows])
-        np.maximum.at(q, cols, delta / r[cols])
-    on_wall = (x[:, 2] >= z_wall[0]) & (x[:, 2] <= z_wall[1])
-    for code, qc in ((1, (r - x[:, 2]) / r),
-                     (2, np.where(on_wall, (np.hypot(x[:, 0], x[:, 1]) + r - r_hole) / r, 0.0))):
-        deeper = qc > q
-        q[deeper] = qc[deeper]
-        what[deeper] = code
-    q[~live] = 0.0
+    q = np.empty(n)
+    what = np.empty(n, dtype=np.int8)
+    ko.overlap_ratios(np.ascontiguousarray(x), np.ascontiguousarray(r), rowptr, nbr,
+                      np.ascontiguousarray(live, dtype=np.bool_), float(r_hole),
+                      float(z_wall[0]), float(z_wall[1]), q, what)
     return q, what
 
 
