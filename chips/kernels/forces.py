@@ -18,7 +18,7 @@ import numpy as np
 from .._jit import njit_inline, pjit, pjit_twin, prange
 from .contact import add_row, add_to_i, pair_contact
 from .crush_law import pair_hits
-from .integrate import kick_kick_drift_rows
+from .integrate import kick_kick_drift_rows, largest
 from .sync import POISON, barrier
 from .walls import wall_row
 
@@ -168,16 +168,6 @@ def contact_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cy
           ptab, rolling, dt, bounds, goff, gf, gt, f, t, True, fc, ereal, hit, gh)
 
 
-@njit_inline
-def _largest(part):
-    """max(part) of the blocks' squared displacements (all >= 0)."""
-    best = 0.0
-    for q in range(part.shape[0]):
-        if part[q] > best:
-            best = part[q]
-    return best
-
-
 @pjit
 def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
                 wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t,
@@ -199,12 +189,12 @@ def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                                        g0, g1, g2, dt, x0)
         if not barrier(sync, nb, ts, spin, max_waits):
             continue
-        if _largest(part) > lim2:
+        if largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                      wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, False,
                      r, gf, r, r)
-    best = _largest(part)
+    best = largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0
@@ -230,12 +220,12 @@ def step_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylin
                                        g0, g1, g2, dt, x0)
         if not barrier(sync, nb, ts, spin, max_waits):
             continue
-        if _largest(part) > lim2:
+        if largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                      wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, True,
                      fc, ereal, hit, gh)
-    best = _largest(part)
+    best = largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0

@@ -16,19 +16,20 @@ Orientations of spheres are not needed (isotropic); clumps will add quaternions.
 """
 from __future__ import annotations
 
-from .._jit import njit, njit_strict, pjit_strict_twin, prange
+from .._jit import njit, njit_inline, njit_strict, pjit_strict_twin, prange
 
 N_CHUNKS = 16  # fixed chunking of reductions: deterministic for any thread count
 
 
-@njit
-def _largest(a):
-    """max of a 1-d array as a loop (`ndarray.max` goes through an iterator that allocates,
-    which a serial twin compiled without reference counting refuses)."""
-    best = a[0]
-    for k in range(1, a.shape[0]):
-        if a[k] > best:
-            best = a[k]
+@njit_inline
+def largest(part):
+    """max(part) of squared displacements (all >= 0) as a loop: `ndarray.max` goes through an
+    iterator that allocates, which a serial twin compiled without reference counting refuses
+    (also the one-region step's max over its blocks, `kernels.forces`)."""
+    best = 0.0
+    for q in range(part.shape[0]):
+        if part[q] > best:
+            best = part[q]
     return best
 
 
@@ -63,7 +64,7 @@ def first_half(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, part, out_max_di
             if dd > best:
                 best = dd
         part[c] = best
-    out_max_disp2[0] = _largest(part)
+    out_max_disp2[0] = largest(part)
 
 
 @pjit_strict_twin
@@ -135,7 +136,7 @@ def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, part, out
             if dd > best:
                 best = dd
         part[c] = best
-    out_max_disp2[0] = _largest(part)
+    out_max_disp2[0] = largest(part)
 
 
 @njit_strict
