@@ -202,3 +202,26 @@ def test_sink_holds_its_spheres_at_rest_while_the_others_fall():
     assert np.all(np.abs(v[0]) < 1e-12 * 1.63 * t)
     np.testing.assert_allclose(x[2], x0[2] + 0.5 * g * t * t, rtol=0, atol=1e-15)
     assert x[1, 2] > x0[1, 2]            # the overlap pushed the free sphere up, not the parked one
+
+
+def test_serial_twins_compile_first_in_a_fresh_process(tmp_path):
+    """A twin is compiled without reference counting and must not allocate; numba refuses an
+    allocating helper there only if nothing compiled that helper before (an `ndarray.max` in
+    first_half passed the tests in one process, where the parallel build had typed it first,
+    and failed every one-thread run in a fresh one). So the twins are compiled first, alone, in
+    a subprocess with an empty kernel cache (a cached twin would not be compiled at all)."""
+    import os
+    import subprocess
+    import sys
+    code = ("import numpy as np\n"
+            "from chips.kernels import integrate as ki\n"
+            "a = [np.zeros((4, 3)) for _ in range(6)]\n"
+            "args = (*a[:5], np.ones(4), np.ones(4), 0.0, 0.0, -9.8, 1e-6, a[5],\n"
+            "        np.zeros(ki.N_CHUNKS), np.zeros(1))\n"
+            "ki.first_half.serial(*args)\n"
+            "ki.second_then_first.serial(*args)\n"
+            "ki.second_half.serial(*args[1:11])\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600, env=env)
+    assert run.returncode == 0, run.stderr[-2000:]
