@@ -130,12 +130,18 @@ def remap_auger_history(cand, ahist, old_slot_of, perm, old_ahist):
 
 
 @njit
-def gather_tool_load(cand, x, fa, ta, f, t, acc):
+def gather_tool_load(cand, skip, x, fa, ta, f, t, acc):
     """Add the auger's forces fa/ta on the candidates to f/t, zero fa/ta there, and
-    accumulate acc[0] += sum (x_i x F_i)_z + T_i,z and acc[1] += sum F_i,z (on the chips)."""
+    accumulate acc[0] += sum (x_i x F_i)_z + T_i,z and acc[1] += sum F_i,z (on the chips).
+    Candidates with skip[q, 3] > 0 touched nothing in the pass just run (skipped as free, or
+    tested and found free: `auger_forces` sets gap < 0 on every touching one), so their fa/ta
+    rows are zero and are passed over - the same sums (a few ns instead of ~3 per candidate;
+    a wall that keeps no skip rows leaves them all at -1: every candidate is gathered)."""
     mz = 0.0
     fz = 0.0
     for q in range(cand.shape[0]):
+        if skip[q, 3] > 0.0:
+            continue
         i = cand[q]
         mz += x[i, 0] * fa[i, 1] - x[i, 1] * fa[i, 0] + ta[i, 2]
         fz += fa[i, 2]

@@ -119,7 +119,7 @@ def test_gather_tool_load_moves_forces_and_sums_the_tool_load():
     cand = np.array([1, 4, 5, 8], dtype=np.int64)
     fa0, ta0, f0, t0 = fa.copy(), ta.copy(), f.copy(), t.copy()
     acc = np.zeros(3)
-    kaw.gather_tool_load(cand, x, fa, ta, f, t, acc)
+    kaw.gather_tool_load(cand, new_skip(cand.size), x, fa, ta, f, t, acc)
     np.testing.assert_allclose(f[cand], f0[cand] + fa0[cand], rtol=1e-15)
     np.testing.assert_allclose(t[cand], t0[cand] + ta0[cand], rtol=1e-15)
     assert np.all(fa[cand] == 0.0) and np.all(ta[cand] == 0.0)
@@ -136,7 +136,8 @@ def test_skipping_free_candidates_gives_the_full_test_forces_bit_for_bit():
     on straight lines through the flute - some of them into the flight, shaft or tip - while the
     tool turns and vibrates give the same forces at every step whether the rows are carried from
     step to step or reset (every candidate fully tested), and the kernel's serial twin
-    (`chips._jit.pjit_twin`) the same bits; and the short path was really taken."""
+    (`chips._jit.pjit_twin`) the same bits, and the tool load gathered past the free rows
+    (`gather_tool_load`) the same as over every row; and the short path was really taken."""
     rng = np.random.default_rng(5)
     geom = AugerGeometry()
     g = pack_auger(geom)
@@ -179,6 +180,15 @@ def test_skipping_free_candidates_gives_the_full_test_forces_bit_for_bit():
         np.testing.assert_array_equal(h_kept, h_full)
         np.testing.assert_array_equal(h_twin, h_full)
         touched += int(np.sum(np.any(out[1][0] != 0, axis=1)))
+        loads = []      # the tool load gathered past the free rows = gathered over every row
+        for rows in (kept, new_skip(n)):
+            fa, ta = out[0][0].copy(), out[0][1].copy()
+            fe, te, acc = np.ones((n, 3)), np.ones((n, 3)), np.zeros(3)
+            kaw.gather_tool_load(cand, rows, x, fa, ta, fe, te, acc)
+            assert not fa.any() and not ta.any()
+            loads.append((fe, te, acc))
+        for a, b in zip(*loads):
+            np.testing.assert_array_equal(a, b)
         for q in np.flatnonzero(kept[:, 3] > 0):       # a free row holds the exact clearance
             d = KA.auger_distance(*kept[q, :3], g)[0]
             assert kept[q, 3] == pytest.approx(d - rad[q], abs=1e-12)

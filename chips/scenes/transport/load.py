@@ -47,7 +47,7 @@ class MeasuredAugerWall(AugerWall):
             self.acc[2] += 1.0
             return
         self.contact_forces(sim, self.fa, self.ta)
-        ka.gather_tool_load(self.cand, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
+        ka.gather_tool_load(self.cand, self.skip, sim.x, self.fa, self.ta, sim.f, sim.t, self.acc)
 
     def take_mean(self):
         """(M_z, F_z) on the TOOL averaged since the last call (module docstring)."""
