@@ -57,6 +57,8 @@ njit_strict = jit(CACHE_FOLDER, **_STRICT_OPTS)
 #: the observers that replaced numpy code whose figures the summaries report,
 #: `kernels.observe`)
 njit_ieee = jit(CACHE_FOLDER, **{**_OPTS, "fastmath": False})
+#: serial kernel without reference counting (must not allocate; `_twin` says why it pays)
+njit_serial = jit(CACHE_FOLDER, **{**_OPTS, "_nrt": False})
 prange = numba.prange
 
 

@@ -26,7 +26,9 @@ On two or more threads a step whose first half is fused with the pending second 
 phases 1, 3 and 4 in one parallel region (`kernels.forces.step_forces`: kick-drift, a barrier
 inside the region, the force pass; the rebuild check of phase 2 between them, and a due rebuild
 leaves the forces to the ordinary phases): one region start and join per step instead of two
-(docs/performance.md, "one parallel region per step"). One thread keeps the two kernels.
+(docs/performance.md, "one parallel region per step"). On one block (one thread) the same
+phases are one serial call (`kernels.forces.kick_and_forces`): the same bits as the two kernels
+(the kicks neither reassociate nor fuse multiply-adds), one call's dispatch less per step.
 A hook that scans the contacts every step without changing forces (the crushing rule's
 collision scan) may ask the half-list pass of phases 3 + 4 to run its scan inside the pass
 (`Simulation.scan_in_force_pass`): the same per-contact code, no second pass over the list.
@@ -293,6 +295,9 @@ class Simulation:
     def _init_fused(self):
         """State of the one-region step (after threads and the list kind are known)."""
         self._fused = self._fused_step_allowed()
+        #: the one-block form (one thread): one serial call for phases 1, 3 and 4
+        self._fused_one = (self.half and self._fuse_step
+                           and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
         self._sync = np.zeros(2, dtype=np.int32)
         self._fused_ts = np.array(self.FUSED_WAIT, dtype=np.int64)
         self._fused_out = np.zeros(2)
@@ -305,6 +310,24 @@ class Simulation:
         two-region step, docs/performance.md)."""
         return (self.threads >= 2 and self.half and ksync.AVAILABLE and self._fuse_step
                 and not _jit.JIT_DISABLED and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
+
+    def _first_half_and_forces_one(self) -> bool:
+        """`_first_half_and_forces` on one block (one thread): one serial call
+        (`kernels.forces.kick_and_forces`, or `kick_and_forces_scan` with a collision hook).
+        Returns False if a rebuild is due (the drift is done, the forces are still to be
+        computed)."""
+        g = self.gravity
+        h = self.collision_hook
+        kern, scan = (kf.kick_and_forces, ()) if h is None else \
+            (kf.kick_and_forces_scan, (*h.collision_arrays(self), self.gh))
+        lim2 = 0.25 * self.skin * self.skin
+        best = kern(self.x, self.v, self.w, self.r, self.m, self.mat, self.rowptr, self.nbr,
+                    self.hist, self.touch, self.planes, self.cylinders, self.wrowptr, self.wnbr,
+                    self.whist, self.ptab, self._rolling_code, self.dt, self.bounds, self.goff,
+                    self.gf, self.gt, self.f, self.t, *scan, self.inv_m, self.inv_i, g[0], g[1],
+                    g[2], self.x0, lim2)
+        self._disp[0] = best
+        return best <= lim2
 
     def _first_half_and_forces(self) -> bool:
         """Phases 1 (fused with the pending second half) and 3 + 4 in one parallel region
@@ -346,8 +369,10 @@ class Simulation:
         """One step, phases 1-8 of the module docstring. `fused_first`: the previous step's
         second half is still pending and is fused with this step's first half; `sync`: finish
         with the second half (velocities at the step end), else leave it pending."""
-        fused = fused_first and self._fused
-        if fused and self._first_half_and_forces():
+        one = fused_first and self._fused_one and self.bounds.size == 2
+        fused = one or (fused_first and self._fused)
+        if fused and (self._first_half_and_forces_one() if one else
+                      self._first_half_and_forces()):
             self.time += self.dt                                        # 1, 3, 4 in one region
         else:
             if not fused:

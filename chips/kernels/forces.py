@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit_inline, pjit, pjit_twin, prange
+from .._jit import njit_inline, njit_serial, pjit, pjit_twin, prange
 from .contact import add_row, add_to_i, pair_contact
 from .crush_law import pair_hits
 from .integrate import kick_kick_drift_rows, largest
@@ -166,6 +166,39 @@ def contact_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cy
     runtime flag cost the box_settle pass ~10 % on one thread)."""
     _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
           ptab, rolling, dt, bounds, goff, gf, gt, f, t, True, fc, ereal, hit, gh)
+
+
+@njit_serial
+def kick_and_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                    wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, inv_m, inv_i,
+                    g0, g1, g2, x0, lim2):
+    """The one-region step on one block (one thread), serial: the pending second half and this
+    step's first half of every row (`integrate.kick_kick_drift_rows`), then, if no particle
+    has moved more than sqrt(lim2) since the last neighbour build, the force pass
+    (`contact_forces`). Returns the largest squared displacement (the forces were computed iff
+    it is <= lim2). The same bits as `integrate.second_then_first` followed by
+    `contact_forces`, in one call instead of two (a kernel call costs ~1 us of dispatch and
+    argument building on this scene size; docs/performance.md, session 13)."""
+    best = kick_kick_drift_rows(0, x.shape[0], x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0)
+    if best > lim2:
+        return best
+    _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, False, r, gf, r, r)
+    return best
+
+
+@njit_serial
+def kick_and_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
+                         wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
+                         ereal, hit, gh, inv_m, inv_i, g0, g1, g2, x0, lim2):
+    """`kick_and_forces` with the crushing rule's per-step collision scan in the force pass
+    (`contact_forces_scan`)."""
+    best = kick_kick_drift_rows(0, x.shape[0], x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0)
+    if best > lim2:
+        return best
+    _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, True, fc, ereal, hit, gh)
+    return best
 
 
 @pjit

@@ -139,11 +139,12 @@ def test_the_engine_finishes_a_step_whose_barrier_failed(monkeypatch):
 
 def test_the_one_region_step_is_used_where_it_can_be(monkeypatch):
     one = _bed(threads=1, steps=10)
-    assert not one._fused
+    assert not one._fused and one._fused_one
     if _jit.set_threads(2) >= 2 and ksync.AVAILABLE:
         assert _bed(threads=2, steps=10)._fused
         monkeypatch.setenv("RPUD_FUSED_STEP", "0")
         assert not _bed(threads=2, steps=10)._fused
+        assert not _bed(threads=1, steps=10)._fused_one
     from chips.clump_engine import ClumpSimulation
     assert ClumpSimulation._fuse_step is False
 
@@ -163,3 +164,16 @@ def test_one_region_and_two_region_runs_agree_to_the_bit(monkeypatch):
     assert np.abs(b.v).max() > 0.0
     for k in ("x", "v", "w"):
         assert np.array_equal(a.by_id(k), b.by_id(k)), k
+
+
+def test_the_one_block_step_equals_the_two_kernels_to_the_bit(monkeypatch):
+    """One thread: phases 1, 3 and 4 as one serial call (`forces.kick_and_forces`) give the
+    bits of `integrate.second_then_first` followed by `forces.contact_forces` (RPUD_FUSED_STEP=0)
+    after the ~3,000 contact steps of this bed, rebuilds included."""
+    a = _bed(threads=1)
+    monkeypatch.setenv("RPUD_FUSED_STEP", "0")
+    b = _bed(threads=1)
+    assert a._fused_one and not b._fused_one and a.rebuilds == b.rebuilds > 1
+    assert np.abs(b.v).max() > 0.0
+    for k in STATE:
+        assert np.array_equal(getattr(a, k), getattr(b, k)), k
