@@ -168,16 +168,22 @@ def _about_body_axis(w, x, y, z, l0, l1, l2, k, phi):
             c * l0 + s * l1, -s * l0 + c * l1, l2)
 
 
+#: the sub-rotations of the splitting (module docstring): body axis k, and the step as a
+#: multiple of dt/2
+_PIECES = ((0, 1.0), (1, 1.0), (2, 2.0), (1, 1.0), (0, 1.0))
+
+
 @njit_inline
 def free_rotor(w, x, y, z, l0, l1, l2, i0, i1, i2, dt):
     """Free rotation over dt by the symmetric splitting (module docstring) on scalars: the
-    quaternion (w, x, y, z) and the body angular momentum L_b; returns both, |q| renormalised."""
+    quaternion (w, x, y, z) and the body angular momentum L_b; returns both, |q| renormalised.
+    (One body; `rotate_live` runs the same pieces over many bodies.)"""
     h = 0.5 * dt
-    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 0, h * l0 / i0)
-    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 1, h * l1 / i1)
-    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 2, dt * l2 / i2)
-    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 1, h * l1 / i1)
-    w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, 0, h * l0 / i0)
+    for p in range(5):
+        k, mult = _PIECES[p]
+        lk = l0 if k == 0 else (l1 if k == 1 else l2)
+        ik = i0 if k == 0 else (i1 if k == 1 else i2)
+        w, x, y, z, l0, l1, l2 = _about_body_axis(w, x, y, z, l0, l1, l2, k, mult * h * lk / ik)
     n = math.sqrt(w * w + x * x + y * y + z * z)
     return w / n, x / n, y / n, z / n, l0, l1, l2
 
@@ -215,23 +221,46 @@ def drift_bodies(com, vel, dt, frozen):
         com[b, 2] += dt * vel[b, 2]
 
 
-@njit_inline
-def _rotate_body(quat, lw, inertia, dt, i):
-    """Drift of the rotation of body i: L_b = R(q)^T L_w, the free rotor, L_w = R(q) L_b."""
-    w, x, y, z = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
-    l0, l1, l2 = rotate_scalar(w, -x, -y, -z, lw[i, 0], lw[i, 1], lw[i, 2])
-    w, x, y, z, l0, l1, l2 = free_rotor(w, x, y, z, l0, l1, l2,
-                                        inertia[i, 0], inertia[i, 1], inertia[i, 2], dt)
-    quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = w, x, y, z
-    lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(w, x, y, z, l0, l1, l2)
+@njit
+def rotate_live(quat, lw, inertia, dt, frozen):
+    """Drift of the rotation of every unfrozen body (`free_rotor`'s splitting: L_b = R(q)^T L_w,
+    the five pieces, |q| renormalised, L_w = R(q) L_b), piece by piece over all bodies rather
+    than body by body: one body's five pieces are a chain of dependent divisions and
+    polynomials (~90 ns a body), while the same piece of different bodies is independent work
+    the core overlaps (~57 ns a body; docs/performance.md, session 13). Frozen bodies are
+    carried through the pieces (their L is 0: no turn) and not written back."""
+    n = quat.shape[0]
+    h = 0.5 * dt
+    s = np.empty((7, n))
+    for i in range(n):
+        w, x, y, z = quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3]
+        l0, l1, l2 = rotate_scalar(w, -x, -y, -z, lw[i, 0], lw[i, 1], lw[i, 2])
+        s[0, i], s[1, i], s[2, i], s[3, i] = w, x, y, z
+        s[4, i], s[5, i], s[6, i] = l0, l1, l2
+    for p in range(5):
+        k, mult = _PIECES[p]
+        for i in range(n):
+            lk = s[4 + k, i]
+            w, x, y, z, l0, l1, l2 = _about_body_axis(s[0, i], s[1, i], s[2, i], s[3, i],
+                                                      s[4, i], s[5, i], s[6, i], k,
+                                                      mult * h * lk / inertia[i, k])
+            s[0, i], s[1, i], s[2, i], s[3, i] = w, x, y, z
+            s[4, i], s[5, i], s[6, i] = l0, l1, l2
+    for i in range(n):
+        if frozen[i]:
+            continue
+        w, x, y, z = s[0, i], s[1, i], s[2, i], s[3, i]
+        nq = math.sqrt(w * w + x * x + y * y + z * z)
+        w, x, y, z = w / nq, x / nq, y / nq, z / nq
+        quat[i, 0], quat[i, 1], quat[i, 2], quat[i, 3] = w, x, y, z
+        lw[i, 0], lw[i, 1], lw[i, 2] = rotate_scalar(w, x, y, z, s[4, i], s[5, i], s[6, i])
 
 
 @njit
 def rotate_bodies(quat, lw, inertia, dt):
     """Drift of every body: quat (n, 4), world angular momentum lw (n, 3) and principal
     moments inertia (n, 3); in place. Kicks (lw += dt/2 torque) are done by the caller."""
-    for i in range(quat.shape[0]):
-        _rotate_body(quat, lw, inertia, dt, i)
+    rotate_live(quat, lw, inertia, dt, np.zeros(quat.shape[0], dtype=np.bool_))
 
 
 @njit_inline
@@ -380,7 +409,5 @@ def integrate_first(com, vel, quat, lw, inv_mass, inertia, frozen, owner, offset
         kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
     kick_bodies(vel, lw, bforce, btorque, inv_mass, g0, g1, g2, 0.5 * dt, frozen)
     drift_bodies(com, vel, dt, frozen)
-    for i in range(quat.shape[0]):
-        if not frozen[i]:
-            _rotate_body(quat, lw, inertia, dt, i)
+    rotate_live(quat, lw, inertia, dt, frozen)
     follow_live(com, vel, quat, lw, inertia, frozen, owner, offsets, omega, x, v, w)
