@@ -192,7 +192,9 @@ def kick_and_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, c
                          wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
                          ereal, hit, gh, inv_m, inv_i, g0, g1, g2, x0, lim2):
     """`kick_and_forces` with the crushing rule's per-step collision scan in the force pass
-    (`contact_forces_scan`)."""
+    (`contact_forces_scan`). Written out twice, as `step_forces`: a shared inlined body holding
+    `_pass` fails with numba's "calling a closure with *args" in a fresh process (it compiled
+    in one where the other kernels had compiled first)."""
     best = kick_kick_drift_rows(0, x.shape[0], x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0)
     if best > lim2:
         return best
