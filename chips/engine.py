@@ -44,12 +44,12 @@ from typing import Protocol
 import numpy as np
 
 from . import _jit
-from .one_region import OneRegionStep
 from .kernels import contact as kc
 from .kernels import forces as kf
 from .kernels import integrate as ki
 from .kernels import neighbours as kn
 from .kernels import walls as kw
+from .one_region import OneRegionStep
 
 
 class BlowUpError(RuntimeError):
