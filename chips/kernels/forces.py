@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._jit import njit_inline, pjit, pjit_twin, prange
+from .._jit import njit_inline, njit_serial, pjit, pjit_twin, prange
 from .contact import add_row, add_to_i, pair_contact
 from .crush_law import pair_hits
-from .integrate import kick_kick_drift_rows
+from .integrate import kick_kick_drift_rows, largest
 from .sync import POISON, barrier
 from .walls import wall_row
 
@@ -168,13 +168,38 @@ def contact_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cy
           ptab, rolling, dt, bounds, goff, gf, gt, f, t, True, fc, ereal, hit, gh)
 
 
-@njit_inline
-def _largest(part):
-    """max(part) of the blocks' squared displacements (all >= 0)."""
-    best = 0.0
-    for q in range(part.shape[0]):
-        if part[q] > best:
-            best = part[q]
+@njit_serial
+def kick_and_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr,
+                    wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, inv_m, inv_i,
+                    g0, g1, g2, x0, lim2):
+    """The one-region step on one block (one thread), serial: the pending second half and this
+    step's first half of every row (`integrate.kick_kick_drift_rows`), then, if no particle
+    has moved more than sqrt(lim2) since the last neighbour build, the force pass
+    (`contact_forces`). Returns the largest squared displacement (the forces were computed iff
+    it is <= lim2). The same bits as `integrate.second_then_first` followed by
+    `contact_forces`, in one call instead of two (a kernel call costs ~1 us of dispatch and
+    argument building on this scene size; docs/performance.md, session 13)."""
+    best = kick_kick_drift_rows(0, x.shape[0], x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0)
+    if best > lim2:
+        return best
+    _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, False, r, gf, r, r)
+    return best
+
+
+@njit_serial
+def kick_and_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
+                         wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, fc,
+                         ereal, hit, gh, inv_m, inv_i, g0, g1, g2, x0, lim2):
+    """`kick_and_forces` with the crushing rule's per-step collision scan in the force pass
+    (`contact_forces_scan`). Written out twice, as `step_forces`: a shared inlined body holding
+    `_pass` fails with numba's "calling a closure with *args" in a fresh process (it compiled
+    in one where the other kernels had compiled first)."""
+    best = kick_kick_drift_rows(0, x.shape[0], x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0)
+    if best > lim2:
+        return best
+    _pass(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders, wrowptr, wnbr, whist,
+          ptab, rolling, dt, bounds, goff, gf, gt, f, t, True, fc, ereal, hit, gh)
     return best
 
 
@@ -199,12 +224,12 @@ def step_forces(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                                        g0, g1, g2, dt, x0)
         if not barrier(sync, nb, ts, spin, max_waits):
             continue
-        if _largest(part) > lim2:
+        if largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                      wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, False,
                      r, gf, r, r)
-    best = _largest(part)
+    best = largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0
@@ -230,12 +255,12 @@ def step_forces_scan(x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylin
                                        g0, g1, g2, dt, x0)
         if not barrier(sync, nb, ts, spin, max_waits):
             continue
-        if _largest(part) > lim2:
+        if largest(part) > lim2:
             continue
         block_forces(c, x, v, w, r, m, mat, rowptr, nbr, hist, touch, planes, cylinders,
                      wrowptr, wnbr, whist, ptab, rolling, dt, bounds, goff, gf, gt, f, t, True,
                      fc, ereal, hit, gh)
-    best = _largest(part)
+    best = largest(part)
     out[0] = best
     if best > lim2 or sync[0] >= POISON:
         out[1] = 0.0
