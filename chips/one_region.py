@@ -28,22 +28,22 @@ class OneRegionStep:
 
     def _init_fused(self):
         """State of the one-region step (after threads and the list kind are known)."""
-        self._fused = self._fused_step_allowed()
-        #: the one-block form (one thread): one serial call for phases 1, 3 and 4
+        #: phases 1, 3 and 4 as one call: the half list, the sphere integrator, and not
+        #: switched off with the environment variable RPUD_FUSED_STEP=0 (a diagnostic: the
+        #: two-kernel step, docs/performance.md); on one block it is one serial call
         self._fused_one = (self.half and self._fuse_step
                            and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
+        self._fused = self._fused_step_allowed()
         self._sync = np.zeros(2, dtype=np.int32)
         self._fused_ts = np.array(self.FUSED_WAIT, dtype=np.int64)
         self._fused_out = np.zeros(2)
 
     def _fused_step_allowed(self) -> bool:
-        """Whether steps with a pending second half run as one parallel region: threads >= 2,
-        the half list, a platform with the futex barrier (`kernels.sync`), the sphere
-        integrator, compiled kernels (the barrier's atomics do not run as plain Python), and
-        not switched off with the environment variable RPUD_FUSED_STEP=0 (a diagnostic: the
-        two-region step, docs/performance.md)."""
-        return (self.threads >= 2 and self.half and ksync.AVAILABLE and self._fuse_step
-                and not _jit.JIT_DISABLED and os.environ.get("RPUD_FUSED_STEP", "1") != "0")
+        """Whether steps with a pending second half run as one parallel region: `_fused_one`'s
+        conditions, threads >= 2, a platform with the futex barrier (`kernels.sync`), and
+        compiled kernels (the barrier's atomics do not run as plain Python)."""
+        return (self._fused_one and self.threads >= 2 and ksync.AVAILABLE
+                and not _jit.JIT_DISABLED)
 
     def _first_half_and_forces_one(self) -> bool:
         """`_first_half_and_forces` on one block (one thread): one serial call

@@ -228,7 +228,7 @@ def rotate_live(quat, lw, inertia, dt, frozen):
     than body by body: one body's five pieces are a chain of dependent divisions and
     polynomials (~90 ns a body), while the same piece of different bodies is independent work
     the core overlaps (~57 ns a body; docs/performance.md, session 13). Frozen bodies are
-    carried through the pieces (their L is 0: no turn) and not written back."""
+    carried through the pieces in the scratch and not written back."""
     n = quat.shape[0]
     h = 0.5 * dt
     s = np.empty((7, n))
