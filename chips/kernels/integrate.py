@@ -96,54 +96,23 @@ def kinetic_energy(v, w, m, inertia):
 
 @pjit_strict_twin
 def second_then_first(x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0, part, out_max_disp2):
-    """`second_half` of one step fused with `first_half` of the next (one pass over memory).
-    The two half kicks are applied one after the other, as in the unfused pair of kernels, so
-    the result is the same to the bit (the integrate kernels allow neither reassociation nor
-    contraction)."""
+    """`second_half` of one step fused with `first_half` of the next (one pass over memory),
+    chunk by chunk (`kick_kick_drift_rows`). The two half kicks are applied one after the
+    other, as in the unfused pair of kernels, so the result is the same to the bit (the
+    integrate kernels allow neither reassociation nor contraction)."""
     n = x.shape[0]
-    h = 0.5 * dt
     size = (n + N_CHUNKS - 1) // N_CHUNKS
     for c in prange(N_CHUNKS):
-        best = 0.0
-        for i in range(c * size, min(n, (c + 1) * size)):
-            im = inv_m[i]
-            ii = inv_i[i]
-            a0 = f[i, 0] * im + g0
-            a1 = f[i, 1] * im + g1
-            a2 = f[i, 2] * im + g2
-            v0 = v[i, 0] + h * a0
-            v1 = v[i, 1] + h * a1
-            v2 = v[i, 2] + h * a2
-            v0 = v0 + h * a0
-            v1 = v1 + h * a1
-            v2 = v2 + h * a2
-            v[i, 0] = v0
-            v[i, 1] = v1
-            v[i, 2] = v2
-            x[i, 0] += dt * v0
-            x[i, 1] += dt * v1
-            x[i, 2] += dt * v2
-            w0 = w[i, 0] + h * t[i, 0] * ii
-            w1 = w[i, 1] + h * t[i, 1] * ii
-            w2 = w[i, 2] + h * t[i, 2] * ii
-            w[i, 0] = w0 + h * t[i, 0] * ii
-            w[i, 1] = w1 + h * t[i, 1] * ii
-            w[i, 2] = w2 + h * t[i, 2] * ii
-            d0 = x[i, 0] - x0[i, 0]
-            d1 = x[i, 1] - x0[i, 1]
-            d2 = x[i, 2] - x0[i, 2]
-            dd = d0 * d0 + d1 * d1 + d2 * d2
-            if dd > best:
-                best = dd
-        part[c] = best
+        part[c] = kick_kick_drift_rows(min(n, c * size), min(n, (c + 1) * size), x, v, w, f, t,
+                                       inv_m, inv_i, g0, g1, g2, dt, x0)
     out_max_disp2[0] = largest(part)
 
 
 @njit_strict
 def kick_kick_drift_rows(lo, hi, x, v, w, f, t, inv_m, inv_i, g0, g1, g2, dt, x0):
-    """`second_then_first` for the rows lo..hi-1 (one block of the one-region step,
-    `kernels.forces.step_forces`); returns their max |x_i - x0_i|^2. Same formulas in the same
-    order and the same floating-point flags, so the same bits."""
+    """The kicks and drift of `second_then_first` for the rows lo..hi-1 (its chunks, and one
+    block of the one-region step, `kernels.forces.step_forces`); returns their max
+    |x_i - x0_i|^2 (0 for no rows)."""
     h = 0.5 * dt
     best = 0.0
     for i in range(lo, hi):
